@@ -1,0 +1,59 @@
+//! The command line: a file per subcommand over the library.
+//!
+//! Exit codes follow ripgrep's convention, documented in `--help` and README: 0 success,
+//! 1 an invalid scene (or differing images), 2 a usage or I/O error.
+
+pub mod args;
+pub mod render;
+pub mod report;
+pub mod schema;
+pub mod validate;
+
+use args::{Args, Command};
+use clap::Parser;
+use std::process::ExitCode;
+
+/// What a command's outcome means for the exit code.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Everything worked (warnings allowed).
+    Success,
+    /// A scene was invalid (or images differed).
+    Failure,
+    /// A usage or I/O error.
+    Error,
+}
+
+impl From<Outcome> for ExitCode {
+    fn from(o: Outcome) -> Self {
+        match o {
+            Outcome::Success => ExitCode::SUCCESS,
+            Outcome::Failure => ExitCode::from(1),
+            Outcome::Error => ExitCode::from(2),
+        }
+    }
+}
+
+/// Parses the process arguments and runs the command.
+#[must_use]
+pub fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    run(args).into()
+}
+
+/// Runs a parsed command.
+#[must_use]
+pub fn run(args: Args) -> Outcome {
+    match args.command {
+        Command::Render(a) => render::run(&a),
+        Command::Validate(a) => validate::run(&a),
+        Command::Schema(a) => schema::run(&a),
+    }
+}

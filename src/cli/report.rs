@@ -1,0 +1,71 @@
+//! Printing diagnostics and errors for people and machines.
+
+use super::args::{Format, When};
+use crate::scene::Diagnostic;
+use crate::scene::diagnostic::{Style, render, render_json, render_short};
+use std::io::{IsTerminal, Write};
+
+/// The style for a stream, from `--color` and whether the stream is a terminal (and
+/// `NO_COLOR`).
+#[must_use]
+pub fn style(when: When, is_terminal: bool) -> Style {
+    let color = match when {
+        When::Always => true,
+        When::Never => false,
+        When::Auto => is_terminal && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+    };
+    if color { Style::Color } else { Style::Plain }
+}
+
+/// Writes diagnostics in `format` to `out`.
+pub fn write_diagnostics(
+    out: &mut impl Write,
+    diagnostics: &[Diagnostic],
+    format: Format,
+    style: Style,
+) {
+    for d in diagnostics {
+        let text = match format {
+            Format::Human => render(d, style),
+            Format::Short => render_short(d),
+            Format::Json => render_json(d),
+        };
+        let _ = out.write_all(text.as_bytes());
+    }
+}
+
+/// Prints diagnostics to standard error in the human format.
+pub fn eprint_diagnostics(diagnostics: &[Diagnostic], color: When) {
+    let style = style(color, std::io::stderr().is_terminal());
+    write_diagnostics(
+        &mut std::io::stderr().lock(),
+        diagnostics,
+        Format::Human,
+        style,
+    );
+}
+
+/// Prints a one-line error (`ronray: error: ...`) to standard error.
+pub fn eprint_error(message: &str) {
+    eprintln!("ronray: error: {message}");
+}
+
+/// A one-line summary such as `2 errors, 1 warning`.
+#[must_use]
+pub fn count_summary(diagnostics: &[Diagnostic]) -> String {
+    let errors = diagnostics.iter().filter(|d| d.is_error()).count();
+    let warnings = diagnostics.len() - errors;
+    let plural = |n: usize, w: &str| {
+        if n == 1 {
+            format!("{n} {w}")
+        } else {
+            format!("{n} {w}s")
+        }
+    };
+    match (errors, warnings) {
+        (0, 0) => "no problems".into(),
+        (e, 0) => plural(e, "error"),
+        (0, w) => plural(w, "warning"),
+        (e, w) => format!("{}, {}", plural(e, "error"), plural(w, "warning")),
+    }
+}

@@ -1,0 +1,186 @@
+//! Building geometry: the assignment's `GeomFactory`, with the checks the original left out.
+
+use super::{FactoryError, finite, finite_vec, num, vec3};
+use crate::geom::robust::{EPS, is_zero};
+use crate::geom::{Plane, Sphere, Triangle};
+use glam::Vec3;
+
+/// A sphere around `center` with `radius`.
+///
+/// # Errors
+/// Invalid argument, in this order: `center` not finite; `radius` not finite; `radius <=
+/// EPS` (a sphere must have a size the intersector can resolve).
+pub fn sphere(center: Vec3, radius: f32) -> Result<Sphere, FactoryError> {
+    finite_vec("center", "sphere center", center)?;
+    finite("radius", "sphere radius", radius)?;
+    if radius <= EPS {
+        return Err(FactoryError::invalid(
+            "radius",
+            format!(
+                "sphere radius must be greater than {}, found {}",
+                num(EPS),
+                num(radius)
+            ),
+        )
+        .with_label(format!("expected a number > {}", num(EPS))));
+    }
+    Ok(Sphere::new(center, radius))
+}
+
+/// The plane through `point` with normal `normal` (any length but zero; it is normalised).
+///
+/// # Errors
+/// Invalid argument, in this order: `normal` not finite; `point` not finite; `normal` of
+/// length zero (within EPS).
+pub fn plane(normal: Vec3, point: Vec3) -> Result<Plane, FactoryError> {
+    finite_vec("normal", "plane normal", normal)?;
+    finite_vec("point", "plane point", point)?;
+    let len = normal.length();
+    if is_zero(len) || !len.is_normal() {
+        return Err(FactoryError::invalid(
+            "normal",
+            format!("plane normal must not be zero, found {}", vec3(normal)),
+        )
+        .with_label("expected a non-zero vector"));
+    }
+    Ok(Plane::new(normal / len, point))
+}
+
+/// Whether `u x v` is negligible against `|u| |v|`: the angle between them is zero within
+/// EPS (scale-free, so tiny and huge geometry is judged alike), or an edge has no length.
+fn nearly_parallel(u: Vec3, v: Vec3) -> bool {
+    let (lu, lv) = (u.length(), v.length());
+    if !(lu.is_normal() && lv.is_normal()) {
+        return true;
+    }
+    let sin = u.cross(v).length() / (lu * lv);
+    sin.is_nan() || sin <= EPS
+}
+
+/// The plane through three points: normal `normalize((b - a) x (c - a))`, support point `a`.
+///
+/// # Errors
+/// Invalid argument: a point not finite (`a`, `b`, `c` in that order), or the three points
+/// collinear (the angle at `a` is zero within EPS, or two points coincide).
+pub fn plane_from_points(a: Vec3, b: Vec3, c: Vec3) -> Result<Plane, FactoryError> {
+    finite_vec("a", "plane point a", a)?;
+    finite_vec("b", "plane point b", b)?;
+    finite_vec("c", "plane point c", c)?;
+    if nearly_parallel(b - a, c - a) {
+        return Err(FactoryError::invalid(
+            "c",
+            format!(
+                "plane points must not lie on one line, found {}, {} and {}",
+                vec3(a),
+                vec3(b),
+                vec3(c)
+            ),
+        )
+        .with_label("collinear with a and b")
+        .with_help(
+            "give three points that span a plane, or use `Plane(normal: ..., point: ...)`",
+        ));
+    }
+    Ok(Plane::from_points(a, b, c))
+}
+
+/// The triangle `a, b, c`.
+///
+/// # Errors
+/// Invalid argument: a corner not finite (`a`, `b`, `c` in that order), or the triangle
+/// degenerate (its corners collinear or coincident: no area, no normal).
+pub fn triangle(a: Vec3, b: Vec3, c: Vec3) -> Result<Triangle, FactoryError> {
+    finite_vec("a", "triangle corner a", a)?;
+    finite_vec("b", "triangle corner b", b)?;
+    finite_vec("c", "triangle corner c", c)?;
+    let tri = Triangle::new(a, b, c);
+    if nearly_parallel(b - a, c - a) || tri.is_degenerate() {
+        return Err(FactoryError::invalid(
+            "c",
+            format!(
+                "triangle is degenerate (its corners lie on one line), found {}, {} and {}",
+                vec3(a),
+                vec3(b),
+                vec3(c)
+            ),
+        )
+        .with_label("collinear with a and b"));
+    }
+    Ok(tri)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::ErrorKind;
+
+    #[test]
+    fn sphere_radius_must_exceed_eps() {
+        for r in [0.0, -0.0, 1e-6, EPS, -1.0] {
+            let e = sphere(Vec3::ZERO, r).unwrap_err();
+            assert_eq!(
+                (e.kind, e.arg),
+                (ErrorKind::InvalidArgument, Some("radius")),
+                "radius {r}"
+            );
+        }
+        assert!(sphere(Vec3::ZERO, 2e-5).is_ok());
+    }
+
+    #[test]
+    fn sphere_checks_center_before_radius() {
+        let e = sphere(Vec3::new(f32::NAN, 0.0, 0.0), -1.0).unwrap_err();
+        assert_eq!(e.arg, Some("center"));
+        let e = sphere(Vec3::ZERO, f32::INFINITY).unwrap_err();
+        assert_eq!(e.arg, Some("radius"));
+        assert!(e.message.contains("inf"), "{}", e.message);
+    }
+
+    #[test]
+    fn plane_refuses_zero_and_non_finite_normals() {
+        assert_eq!(
+            plane(Vec3::ZERO, Vec3::ZERO).unwrap_err().arg,
+            Some("normal")
+        );
+        assert_eq!(
+            plane(Vec3::splat(1e-7), Vec3::ZERO).unwrap_err().arg,
+            Some("normal")
+        );
+        assert_eq!(
+            plane(Vec3::new(0.0, f32::NAN, 0.0), Vec3::ZERO)
+                .unwrap_err()
+                .arg,
+            Some("normal")
+        );
+        assert_eq!(
+            plane(Vec3::Y, Vec3::new(0.0, f32::NEG_INFINITY, 0.0))
+                .unwrap_err()
+                .arg,
+            Some("point")
+        );
+        let p = plane(Vec3::new(0.0, 5.0, 0.0), Vec3::ZERO).unwrap();
+        assert_eq!(p.normal(), Vec3::Y);
+    }
+
+    #[test]
+    fn plane_from_collinear_points_is_refused() {
+        let e = plane_from_points(Vec3::ZERO, Vec3::X, Vec3::X * 3.0).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(plane_from_points(Vec3::ZERO, Vec3::ZERO, Vec3::X).is_err());
+        // Tiny but well-shaped: accepted, the test is scale-free.
+        assert!(plane_from_points(Vec3::ZERO, Vec3::X * 1e-8, Vec3::Z * 1e-8).is_ok());
+    }
+
+    #[test]
+    fn degenerate_explicit_triangle_is_refused() {
+        assert!(triangle(Vec3::ZERO, Vec3::X, Vec3::X * 2.0).is_err());
+        assert!(triangle(Vec3::ONE, Vec3::ONE, Vec3::ONE).is_err());
+        assert_eq!(
+            triangle(Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::Y)
+                .unwrap_err()
+                .arg,
+            Some("b")
+        );
+        assert!(triangle(Vec3::ZERO, Vec3::X, Vec3::Y).is_ok());
+    }
+}

@@ -1,0 +1,119 @@
+//! Geometry: rays, boxes and the shapes a scene is made of.
+//!
+//! Each shape answers the questions of pbrt-v4's shape interface, without dynamic dispatch:
+//! its bounds, the distance at which a ray meets it (`intersect`), and, for the winning hit
+//! only, the surface record (point, error bound, normal, UV). The closed set of shapes is the
+//! [`Shape`] enum.
+
+pub mod bbox;
+pub mod hit;
+pub mod mesh;
+pub mod plane;
+pub mod ray;
+pub mod robust;
+pub mod sphere;
+pub mod triangle;
+
+pub use bbox::Aabb;
+pub use hit::{Intersection, SurfaceHit};
+pub use mesh::Mesh;
+pub use plane::Plane;
+pub use ray::{Ray, RayQuery};
+pub use sphere::Sphere;
+pub use triangle::{Triangle, TriangleHit};
+
+use glam::Vec3;
+
+/// A shape of the scene: the closed set of geometry the factory builds.
+#[derive(Debug, Clone)]
+pub enum Shape {
+    /// An unbounded plane.
+    Plane(Plane),
+    /// A sphere.
+    Sphere(Sphere),
+    /// A single triangle.
+    Triangle(Triangle),
+    /// A triangle mesh imported from an OBJ file.
+    Mesh(Mesh),
+}
+
+impl Shape {
+    /// The bounding box (infinite for a plane).
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Shape::Plane(p) => p.bounds(),
+            Shape::Sphere(s) => s.bounds(),
+            Shape::Triangle(t) => t.bounds(),
+            Shape::Mesh(m) => m.bounds(),
+        }
+    }
+
+    /// Whether the shape has finite bounds (everything but planes).
+    #[must_use]
+    pub fn is_bounded(&self) -> bool {
+        !matches!(self, Shape::Plane(_))
+    }
+
+    /// A short name for messages ("sphere", "mesh").
+    #[must_use]
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Shape::Plane(_) => "plane",
+            Shape::Sphere(_) => "sphere",
+            Shape::Triangle(_) => "triangle",
+            Shape::Mesh(_) => "mesh",
+        }
+    }
+}
+
+/// The bits of `x` in canonical form: `-0.0` as `0.0` and every NaN as one NaN, so that
+/// values built from the same numbers hash equally (quirk fixed: the original hashed raw
+/// bits, so `0.0` and `-0.0` hashed differently).
+#[inline]
+#[must_use]
+pub fn canonical_bits(x: f32) -> u32 {
+    if x == 0.0 {
+        0
+    } else if x.is_nan() {
+        f32::NAN.to_bits()
+    } else {
+        x.to_bits()
+    }
+}
+
+/// [`canonical_bits`] of each component.
+#[inline]
+#[must_use]
+pub fn canonical_vec(v: Vec3) -> [u32; 3] {
+    [
+        canonical_bits(v.x),
+        canonical_bits(v.y),
+        canonical_bits(v.z),
+    ]
+}
+
+/// The spec's vector equality: every component differs by at most EPS (absolute).
+#[inline]
+#[must_use]
+pub fn vec_approx_eq(a: Vec3, b: Vec3) -> bool {
+    a.abs_diff_eq(b, robust::EPS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn canonical_bits_merge_signed_zeros() {
+        assert_eq!(canonical_bits(0.0), canonical_bits(-0.0));
+        assert_eq!(canonical_bits(f32::NAN), canonical_bits(-f32::NAN));
+        assert_ne!(canonical_bits(1.0), canonical_bits(-1.0));
+    }
+
+    #[test]
+    fn approx_eq_is_absolute_eps() {
+        assert!(vec_approx_eq(Vec3::ZERO, Vec3::splat(1e-5)));
+        assert!(!vec_approx_eq(Vec3::ZERO, Vec3::splat(2e-5)));
+    }
+}

@@ -1,0 +1,226 @@
+//! Infinite planes in Hesse normal form (contracts.md, "Plane").
+
+use super::bbox::Aabb;
+use super::ray::Ray;
+use super::robust::{gamma, is_zero};
+use super::{canonical_bits, vec_approx_eq};
+use glam::{Vec2, Vec3};
+use std::hash::{Hash, Hasher};
+
+/// A plane `x . normal = distance`, with the support point its UVs are measured from.
+#[derive(Debug, Clone, Copy)]
+pub struct Plane {
+    normal: Vec3,
+    distance: f32,
+    support: Vec3,
+}
+
+impl Plane {
+    /// The plane through `point` with the unit normal `normal`.
+    ///
+    /// The caller (the factory) guarantees that `normal` has unit length and both are
+    /// finite.
+    #[must_use]
+    pub fn new(normal: Vec3, point: Vec3) -> Self {
+        debug_assert!(normal.is_normalized());
+        Self {
+            normal,
+            distance: normal.dot(point),
+            support: point,
+        }
+    }
+
+    /// The plane through `a`, `b` and `c`: `normal = normalize((b - a) x (c - a))`, support
+    /// point `a`. The caller guarantees the points are not collinear.
+    #[must_use]
+    pub fn from_points(a: Vec3, b: Vec3, c: Vec3) -> Self {
+        Self::new((b - a).cross(c - a).normalize(), a)
+    }
+
+    /// The unit normal.
+    #[must_use]
+    pub fn normal(&self) -> Vec3 {
+        self.normal
+    }
+
+    /// The signed distance of the plane from the origin along the normal.
+    #[must_use]
+    pub fn distance(&self) -> f32 {
+        self.distance
+    }
+
+    /// The point UVs are measured from.
+    #[must_use]
+    pub fn support(&self) -> Vec3 {
+        self.support
+    }
+
+    /// A plane has no finite bounds.
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        Aabb::INFINITE
+    }
+
+    /// The distance `t = (d - p.n) / (dir.n)` at which `ray` meets the plane, if it lies in
+    /// `[t_min, t_max]`. A ray parallel to the plane (`dir.n` zero within EPS) misses.
+    #[inline]
+    #[must_use]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<f32> {
+        let denom = ray.dir.dot(self.normal);
+        if is_zero(denom) {
+            return None;
+        }
+        let t = (self.distance - ray.origin.dot(self.normal)) / denom;
+        (t >= t_min && t <= t_max).then_some(t)
+    }
+
+    /// The hit point for distance `t`, projected back onto the plane, and a bound on its
+    /// rounding error.
+    #[inline]
+    #[must_use]
+    pub fn hit_point(&self, ray: &Ray, t: f32) -> (Vec3, Vec3) {
+        let p = ray.at(t);
+        // Project back onto the plane: p -= (p.n - d) n. What remains is the rounding of the
+        // dot product and of the subtraction: a few ulps of |p| and |d|.
+        let p = p - self.normal * (p.dot(self.normal) - self.distance);
+        let error = (p.abs() + Vec3::splat(self.distance.abs())) * gamma(7);
+        (p, error)
+    }
+
+    /// The UV of a point on the plane (contracts.md): `q = p - support`, `uu = n x X` (or
+    /// `n x Y` when `|uu|^2 < 0.01`, not re-normalised), `vv = n x uu`, uv = (q.uu, q.vv).
+    #[inline]
+    #[must_use]
+    pub fn uv(&self, p: Vec3) -> Vec2 {
+        let n = self.normal;
+        let mut uu = n.cross(Vec3::X);
+        if uu.length_squared() < 0.01 {
+            uu = n.cross(Vec3::Y);
+        }
+        let vv = n.cross(uu);
+        let q = p - self.support;
+        Vec2::new(q.dot(uu), q.dot(vv))
+    }
+
+    /// Whether two planes agree within EPS in normal, distance and support point
+    /// (contracts.md, "Numbers").
+    #[must_use]
+    pub fn approx_eq(&self, other: &Plane) -> bool {
+        vec_approx_eq(self.normal, other.normal)
+            && is_zero(self.distance - other.distance)
+            && vec_approx_eq(self.support, other.support)
+    }
+}
+
+/// Exact equality of the canonical form: `-0.0 == 0.0`, so planes built from the same
+/// numbers are equal and hash equally. Use [`Plane::approx_eq`] for the spec's EPS
+/// comparison (a tolerance cannot define `Eq`: it is not transitive, and no hash agrees
+/// with it).
+impl PartialEq for Plane {
+    fn eq(&self, other: &Self) -> bool {
+        super::canonical_vec(self.normal) == super::canonical_vec(other.normal)
+            && canonical_bits(self.distance) == canonical_bits(other.distance)
+            && super::canonical_vec(self.support) == super::canonical_vec(other.support)
+    }
+}
+
+impl Eq for Plane {}
+
+impl Hash for Plane {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        super::canonical_vec(self.normal).hash(state);
+        canonical_bits(self.distance).hash(state);
+        super::canonical_vec(self.support).hash(state);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_is_not_flipped_towards_the_ray() {
+        let plane = Plane::new(Vec3::Z, Vec3::new(0.0, 0.0, 5.0));
+        let ray = Ray::new(Vec3::ZERO, Vec3::Z);
+        let t = plane.intersect(&ray, 1e-5, f32::INFINITY).unwrap();
+        assert!((t - 5.0).abs() < 1e-6);
+        assert_eq!(plane.normal(), Vec3::Z);
+    }
+
+    #[test]
+    fn parallel_ray_misses() {
+        let plane = Plane::new(Vec3::Y, Vec3::ZERO);
+        let ray = Ray::new(Vec3::new(0.0, 1.0, 0.0), Vec3::X);
+        assert_eq!(plane.intersect(&ray, 0.0, f32::INFINITY), None);
+        // Almost parallel: dir.n within EPS is parallel by the spec.
+        let dir = Vec3::new(1.0, 5e-6, 0.0).normalize();
+        assert_eq!(
+            plane.intersect(&Ray::new(Vec3::Y, dir), 0.0, f32::INFINITY),
+            None
+        );
+    }
+
+    #[test]
+    fn plane_behind_the_ray_misses() {
+        let plane = Plane::new(Vec3::Z, Vec3::new(0.0, 0.0, -5.0));
+        assert_eq!(
+            plane.intersect(&Ray::new(Vec3::ZERO, Vec3::Z), 1e-5, f32::INFINITY),
+            None
+        );
+    }
+
+    #[test]
+    fn from_points_uses_b_minus_a_cross_c_minus_a() {
+        let p = Plane::from_points(Vec3::ZERO, Vec3::X, Vec3::Z);
+        // (1,0,0) x (0,0,1) = (0,-1,0)
+        assert_eq!(p.normal(), Vec3::NEG_Y);
+        assert_eq!(p.support(), Vec3::ZERO);
+    }
+
+    #[test]
+    fn uv_for_an_up_facing_plane_is_minus_z_minus_x() {
+        let p = Plane::new(Vec3::Y, Vec3::ZERO);
+        let uv = p.uv(Vec3::new(3.0, 0.0, 7.0));
+        assert_eq!(uv, Vec2::new(-7.0, -3.0));
+        let p = Plane::new(Vec3::Y, Vec3::new(1.0, 0.0, 1.0));
+        assert_eq!(p.uv(Vec3::new(3.0, 0.0, 7.0)), Vec2::new(-6.0, -2.0));
+    }
+
+    #[test]
+    fn uv_switches_axis_when_normal_is_along_x() {
+        let p = Plane::new(Vec3::X, Vec3::ZERO);
+        // uu = X x Y = Z, vv = X x Z = -Y
+        assert_eq!(p.uv(Vec3::new(0.0, 2.0, 3.0)), Vec2::new(3.0, -2.0));
+    }
+
+    #[test]
+    fn planes_from_the_same_numbers_are_equal_and_hash_equally() {
+        use std::collections::hash_map::DefaultHasher;
+        let hash = |p: &Plane| {
+            let mut h = DefaultHasher::new();
+            p.hash(&mut h);
+            h.finish()
+        };
+        let a = Plane::new(Vec3::Y, Vec3::new(0.0, 0.0, 0.0));
+        let b = Plane::new(Vec3::Y, Vec3::new(-0.0, 0.0, -0.0));
+        assert_eq!(a, b);
+        assert_eq!(hash(&a), hash(&b));
+        for i in 0..42 {
+            let x = i as f32 * 0.25;
+            let p = Plane::from_points(
+                Vec3::new(x, 1.0, 0.0),
+                Vec3::new(x + 1.0, 1.0, 0.0),
+                Vec3::new(x, 1.0, 1.0),
+            );
+            let q = Plane::from_points(
+                Vec3::new(x, 1.0, 0.0),
+                Vec3::new(x + 1.0, 1.0, 0.0),
+                Vec3::new(x, 1.0, 1.0),
+            );
+            assert_eq!(p, q);
+            assert_eq!(hash(&p), hash(&q));
+        }
+        assert!(a.approx_eq(&Plane::new(Vec3::Y, Vec3::new(1e-6, 0.0, 0.0))));
+        assert_ne!(a, Plane::new(Vec3::NEG_Y, Vec3::ZERO));
+    }
+}

@@ -1,0 +1,140 @@
+//! Every epsilon of the renderer lives here: the spec's `EPS`, floating-point error bounds
+//! and the offsetting of rays that leave a surface.
+//!
+//! The original moved triangle hit points 1e-4 along the normal before casting shadow rays.
+//! A fixed offset fails at scales far from 1 (acne on big scenes, light leaks on tiny ones),
+//! so ronray follows pbrt-v4 ("Managing Rounding Error"): each shape returns a conservative
+//! bound on the rounding error of its hit point, and [`offset_ray_origin`] pushes a new ray's
+//! origin just past that bound along the geometric normal, rounding away from the surface.
+
+use glam::Vec3;
+
+/// The spec's tolerance for comparisons with zero (contracts.md, "Numbers").
+pub const EPS: f32 = 1e-5;
+
+/// Whether `x` is zero within [`EPS`]: `-EPS <= x <= EPS` (false for NaN).
+#[inline]
+#[must_use]
+pub fn is_zero(x: f32) -> bool {
+    (-EPS..=EPS).contains(&x)
+}
+
+/// Half the distance from 1.0 to the next float: the unit roundoff of f32.
+pub const MACHINE_EPSILON: f32 = f32::EPSILON * 0.5;
+
+/// pbrt's `gamma(n) = n u / (1 - n u)`: a bound on the relative error of `n` rounded
+/// operations.
+#[inline]
+#[must_use]
+pub const fn gamma(n: i32) -> f32 {
+    let nu = n as f32 * MACHINE_EPSILON;
+    nu / (1.0 - nu)
+}
+
+/// The smallest float greater than `x` (infinity stays, NaN stays NaN).
+#[inline]
+#[must_use]
+pub fn next_float_up(x: f32) -> f32 {
+    if x.is_infinite() && x > 0.0 || x.is_nan() {
+        return x;
+    }
+    let x = if x == -0.0 { 0.0 } else { x };
+    let bits = x.to_bits();
+    let bits = if x >= 0.0 { bits + 1 } else { bits - 1 };
+    f32::from_bits(bits)
+}
+
+/// The largest float less than `x` (negative infinity stays, NaN stays NaN).
+#[inline]
+#[must_use]
+pub fn next_float_down(x: f32) -> f32 {
+    if x.is_infinite() && x < 0.0 || x.is_nan() {
+        return x;
+    }
+    let x = if x == 0.0 { -0.0 } else { x };
+    let bits = x.to_bits();
+    let bits = if x > 0.0 { bits - 1 } else { bits + 1 };
+    f32::from_bits(bits)
+}
+
+/// The origin for a ray leaving the surface point `p` (with per-axis rounding error bound
+/// `p_error` and geometric normal `n`) in direction `w`.
+///
+/// The point is moved along `n` (flipped to the side `w` leaves from) by the projection of
+/// the error box onto the normal, then each coordinate is rounded one float further away, so
+/// the new origin is guaranteed to lie on the side of the surface the ray travels into
+/// (pbrt-v4 `OffsetRayOrigin`).
+#[inline]
+#[must_use]
+pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
+    let d = n.abs().dot(p_error);
+    let mut offset = n * d;
+    if w.dot(n) < 0.0 {
+        offset = -offset;
+    }
+    let po = p + offset;
+    let round = |po: f32, off: f32| {
+        if off > 0.0 {
+            next_float_up(po)
+        } else if off < 0.0 {
+            next_float_down(po)
+        } else {
+            po
+        }
+    };
+    Vec3::new(
+        round(po.x, offset.x),
+        round(po.y, offset.y),
+        round(po.z, offset.z),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn is_zero_follows_the_spec_bounds() {
+        assert!(is_zero(0.0));
+        assert!(is_zero(-0.0));
+        assert!(is_zero(1e-6));
+        assert!(is_zero(-1e-6));
+        assert!(is_zero(EPS));
+        assert!(is_zero(-EPS));
+        assert!(!is_zero(2e-5));
+        assert!(!is_zero(f32::NAN));
+        assert!(!is_zero(f32::INFINITY));
+    }
+
+    #[test]
+    fn next_float_steps_one_ulp() {
+        assert_eq!(next_float_up(1.0), 1.0 + f32::EPSILON);
+        assert!(next_float_down(1.0) < 1.0);
+        assert_eq!(next_float_up(0.0), f32::from_bits(1));
+        assert_eq!(next_float_up(-0.0), f32::from_bits(1));
+        assert_eq!(next_float_down(0.0), -f32::from_bits(1));
+        assert_eq!(next_float_up(f32::INFINITY), f32::INFINITY);
+        assert_eq!(next_float_down(f32::NEG_INFINITY), f32::NEG_INFINITY);
+        assert!(next_float_up(f32::NAN).is_nan());
+        assert_eq!(next_float_up(-1.0), -1.0 + f32::EPSILON / 2.0);
+    }
+
+    #[test]
+    fn gamma_bounds_grow_with_n() {
+        assert!(gamma(1) > MACHINE_EPSILON);
+        assert!(gamma(7) > gamma(5));
+        assert!(gamma(7) < 1e-6);
+    }
+
+    #[test]
+    fn offset_moves_to_the_side_of_the_direction() {
+        let p = Vec3::new(1e5, 0.0, 0.0);
+        let err = Vec3::splat(gamma(7) * 1e5);
+        let n = Vec3::Y;
+        let up = offset_ray_origin(p, err, n, Vec3::Y);
+        let down = offset_ray_origin(p, err, n, Vec3::NEG_Y);
+        assert!(up.y > 0.0);
+        assert!(down.y < 0.0);
+        assert_eq!(up.x, p.x);
+    }
+}

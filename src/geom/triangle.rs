@@ -1,0 +1,375 @@
+//! Triangles (contracts.md, "Triangle"): the assignment's Moller-Trumbore test, and the
+//! watertight test of Woop, Benthin and Wald (JCGT 2013) that closed meshes need.
+
+use super::bbox::Aabb;
+use super::ray::Ray;
+use super::robust::{gamma, is_zero};
+use super::{canonical_vec, vec_approx_eq};
+use glam::{DVec3, Vec2, Vec3};
+use std::hash::{Hash, Hasher};
+
+/// A triangle with corners `a`, `b`, `c`.
+#[derive(Debug, Clone, Copy)]
+pub struct Triangle {
+    /// First corner.
+    pub a: Vec3,
+    /// Second corner.
+    pub b: Vec3,
+    /// Third corner.
+    pub c: Vec3,
+}
+
+/// A ray/triangle hit: the distance and the barycentric weights `(s, t)` of the second and
+/// third corner (the UV of contracts.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriangleHit {
+    /// Distance along the ray.
+    pub t: f32,
+    /// Barycentric weights of `b` and `c`.
+    pub bary: Vec2,
+}
+
+impl Triangle {
+    /// The triangle `a, b, c`.
+    #[must_use]
+    pub const fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
+        Self { a, b, c }
+    }
+
+    /// The min/max of the corners.
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        Aabb::new(
+            self.a.min(self.b).min(self.c),
+            self.a.max(self.b).max(self.c),
+        )
+    }
+
+    /// `(c - a) x (b - a)`: twice the area, along the normal of contracts.md.
+    #[must_use]
+    pub fn scaled_normal(&self) -> Vec3 {
+        (self.c - self.a).cross(self.b - self.a)
+    }
+
+    /// The unit geometric normal `normalize((c - a) x (b - a))`.
+    #[must_use]
+    pub fn normal(&self) -> Vec3 {
+        self.scaled_normal().normalize_or(Vec3::Y)
+    }
+
+    /// Whether the triangle has (numerically) no area: its normal cannot be normalised.
+    #[must_use]
+    pub fn is_degenerate(&self) -> bool {
+        let n = self.scaled_normal();
+        !(n.length_squared().is_normal() && n.is_finite())
+    }
+
+    /// The watertight ray/triangle test (Woop, Benthin, Wald 2013, as in pbrt-v4): the
+    /// triangle is sheared into the ray's frame and the edge functions are evaluated there,
+    /// falling back to f64 when one is exactly zero, so a ray through an edge shared by two
+    /// triangles hits at least one of them. Hits nearer than the distance's own error bound
+    /// are refused.
+    #[inline]
+    #[must_use]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<TriangleHit> {
+        intersect_watertight(self.a, self.b, self.c, ray, t_min, t_max)
+    }
+
+    /// The Moller-Trumbore test of the assignment: `e1 = b - a`, `e2 = c - a`, a determinant
+    /// that is zero within EPS misses, barycentrics `s, t >= 0`, `s + t <= 1`. (Quirk fixed:
+    /// the distance, not the barycentric t, is compared with `[t_min, t_max]`.)
+    #[inline]
+    #[must_use]
+    pub fn intersect_moller_trumbore(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<TriangleHit> {
+        intersect_moller_trumbore(self.a, self.b, self.c, ray, t_min, t_max)
+    }
+
+    /// The point with barycentric weights `bary` of `b` and `c`, and a bound on its rounding
+    /// error (pbrt-v4: `gamma(7)` times the sum of the weighted corners' magnitudes).
+    #[inline]
+    #[must_use]
+    pub fn hit_point(&self, bary: Vec2) -> (Vec3, Vec3) {
+        let b0 = 1.0 - bary.x - bary.y;
+        let (p0, p1, p2) = (self.a * b0, self.b * bary.x, self.c * bary.y);
+        let p = p0 + p1 + p2;
+        let error = (p0.abs() + p1.abs() + p2.abs()) * gamma(7);
+        (p, error)
+    }
+
+    /// Whether two triangles agree within EPS corner by corner.
+    #[must_use]
+    pub fn approx_eq(&self, other: &Triangle) -> bool {
+        vec_approx_eq(self.a, other.a)
+            && vec_approx_eq(self.b, other.b)
+            && vec_approx_eq(self.c, other.c)
+    }
+}
+
+/// Exact equality of the canonical form (`-0.0 == 0.0`); see [`Triangle::approx_eq`].
+impl PartialEq for Triangle {
+    fn eq(&self, other: &Self) -> bool {
+        canonical_vec(self.a) == canonical_vec(other.a)
+            && canonical_vec(self.b) == canonical_vec(other.b)
+            && canonical_vec(self.c) == canonical_vec(other.c)
+    }
+}
+
+impl Eq for Triangle {}
+
+impl Hash for Triangle {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        canonical_vec(self.a).hash(state);
+        canonical_vec(self.b).hash(state);
+        canonical_vec(self.c).hash(state);
+    }
+}
+
+/// Moller-Trumbore on corners `a, b, c`; see [`Triangle::intersect_moller_trumbore`].
+#[inline]
+#[must_use]
+pub fn intersect_moller_trumbore(
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    ray: &Ray,
+    t_min: f32,
+    t_max: f32,
+) -> Option<TriangleHit> {
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = ray.dir.cross(e2);
+    let det = e1.dot(p);
+    if is_zero(det) {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let tv = ray.origin - a;
+    let s = tv.dot(p) * inv;
+    if !(0.0..=1.0).contains(&s) {
+        return None;
+    }
+    let q = tv.cross(e1);
+    let bt = ray.dir.dot(q) * inv;
+    if bt < 0.0 || s + bt > 1.0 {
+        return None;
+    }
+    let t = e2.dot(q) * inv;
+    (t >= t_min && t <= t_max).then_some(TriangleHit {
+        t,
+        bary: Vec2::new(s, bt),
+    })
+}
+
+#[inline]
+fn permute(v: Vec3, x: usize, y: usize, z: usize) -> Vec3 {
+    Vec3::new(v[x], v[y], v[z])
+}
+
+/// `a*b - c*d` with the error of one rounding (Kahan's algorithm with an FMA).
+#[inline]
+fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    let cd = c * d;
+    let dop = a.mul_add(b, -cd);
+    let err = (-c).mul_add(d, cd);
+    dop + err
+}
+
+/// The watertight test on corners `a, b, c`; see [`Triangle::intersect`].
+#[inline]
+#[must_use]
+pub fn intersect_watertight(
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    ray: &Ray,
+    t_min: f32,
+    t_max: f32,
+) -> Option<TriangleHit> {
+    // Translate to the ray origin, permute so the ray's largest direction component is z.
+    let d = ray.dir;
+    let kz = d.abs().max_position();
+    let kx = if kz == 2 { 0 } else { kz + 1 };
+    let ky = if kx == 2 { 0 } else { kx + 1 };
+    let d = permute(d, kx, ky, kz);
+    let mut p0 = permute(a - ray.origin, kx, ky, kz);
+    let mut p1 = permute(b - ray.origin, kx, ky, kz);
+    let mut p2 = permute(c - ray.origin, kx, ky, kz);
+    // Shear so the ray runs along +z.
+    let sz = 1.0 / d.z;
+    let sx = -d.x * sz;
+    let sy = -d.y * sz;
+    p0.x += sx * p0.z;
+    p0.y += sy * p0.z;
+    p1.x += sx * p1.z;
+    p1.y += sy * p1.z;
+    p2.x += sx * p2.z;
+    p2.y += sy * p2.z;
+    // Edge functions; redone in f64 when one is exactly zero (the ray meets an edge or a
+    // vertex), where the sign decides which of two neighbours is hit.
+    let mut e0 = difference_of_products(p1.x, p2.y, p1.y, p2.x);
+    let mut e1 = difference_of_products(p2.x, p0.y, p2.y, p0.x);
+    let mut e2 = difference_of_products(p0.x, p1.y, p0.y, p1.x);
+    if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+        let (q0, q1, q2): (DVec3, DVec3, DVec3) = (p0.as_dvec3(), p1.as_dvec3(), p2.as_dvec3());
+        e0 = (q1.x * q2.y - q1.y * q2.x) as f32;
+        e1 = (q2.x * q0.y - q2.y * q0.x) as f32;
+        e2 = (q0.x * q1.y - q0.y * q1.x) as f32;
+    }
+    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+        return None;
+    }
+    let det = e0 + e1 + e2;
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    p0.z *= sz;
+    p1.z *= sz;
+    p2.z *= sz;
+    let t_scaled = e0 * p0.z + e1 * p1.z + e2 * p2.z;
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+        return None;
+    }
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let t = t_scaled * inv_det;
+    // Refuse t that is not certainly positive given the rounding of the computation above
+    // (pbrt-v4, "Managing Rounding Error", triangle t bound).
+    let max_zt = Vec3::new(p0.z, p1.z, p2.z).abs().max_element();
+    let delta_z = gamma(3) * max_zt;
+    let max_xt = Vec3::new(p0.x, p1.x, p2.x).abs().max_element();
+    let max_yt = Vec3::new(p0.y, p1.y, p2.y).abs().max_element();
+    let delta_x = gamma(5) * (max_xt + max_zt);
+    let delta_y = gamma(5) * (max_yt + max_zt);
+    let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    let max_e = Vec3::new(e0, e1, e2).abs().max_element();
+    let delta_t =
+        3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+    if t <= delta_t || t < t_min {
+        return None;
+    }
+    Some(TriangleHit {
+        t,
+        bary: Vec2::new(e1 * inv_det, e2 * inv_det),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn facing_minus_z() -> Triangle {
+        // In z = 0; (c-a) x (b-a) points along -z.
+        Triangle::new(
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        )
+    }
+
+    #[test]
+    fn normal_is_c_minus_a_cross_b_minus_a() {
+        assert_eq!(facing_minus_z().normal(), Vec3::NEG_Z);
+    }
+
+    #[test]
+    fn both_tests_agree_on_a_simple_hit() {
+        let tri = facing_minus_z();
+        let ray = Ray::new(Vec3::new(0.0, 0.0, -10.0), Vec3::Z);
+        let a = tri.intersect(&ray, 1e-5, f32::INFINITY).unwrap();
+        let b = tri
+            .intersect_moller_trumbore(&ray, 1e-5, f32::INFINITY)
+            .unwrap();
+        assert!((a.t - 10.0).abs() < 1e-5 && (b.t - 10.0).abs() < 1e-5);
+        assert!((a.bary - b.bary).abs().max_element() < 1e-6);
+        assert!((b.bary - Vec2::new(0.25, 0.5)).abs().max_element() < 1e-6);
+    }
+
+    #[test]
+    fn distance_not_barycentric_is_compared_with_the_range() {
+        // Quirk of the original: it compared the barycentric t with [tmin, tmax].
+        let tri = facing_minus_z();
+        let ray = Ray::new(Vec3::new(0.0, 0.0, -10.0), Vec3::Z);
+        assert!(tri.intersect_moller_trumbore(&ray, 1e-5, 9.0).is_none());
+        assert!(tri.intersect(&ray, 1e-5, 9.0).is_none());
+        assert!(tri.intersect_moller_trumbore(&ray, 1e-5, 11.0).is_some());
+    }
+
+    #[test]
+    fn misses_outside_and_behind() {
+        let tri = facing_minus_z();
+        let outside = Ray::new(Vec3::new(2.0, 0.0, -10.0), Vec3::Z);
+        assert!(tri.intersect(&outside, 0.0, f32::INFINITY).is_none());
+        assert!(
+            tri.intersect_moller_trumbore(&outside, 0.0, f32::INFINITY)
+                .is_none()
+        );
+        let behind = Ray::new(Vec3::new(0.0, 0.0, 10.0), Vec3::Z);
+        assert!(tri.intersect(&behind, 0.0, f32::INFINITY).is_none());
+        assert!(
+            tri.intersect_moller_trumbore(&behind, 0.0, f32::INFINITY)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn parallel_ray_misses() {
+        let tri = facing_minus_z();
+        let ray = Ray::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::X);
+        assert!(tri.intersect(&ray, 0.0, f32::INFINITY).is_none());
+        assert!(
+            tri.intersect_moller_trumbore(&ray, 0.0, f32::INFINITY)
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn shared_edge_is_hit_by_one_of_the_two_triangles() {
+        let a = Vec3::new(0.0, -1.0, 0.0);
+        let b = Vec3::new(0.0, 1.0, 0.0);
+        let left = Triangle::new(a, b, Vec3::new(-1.0, 0.0, 0.0));
+        let right = Triangle::new(b, a, Vec3::new(1.0, 0.0, 0.0));
+        for i in 0..=100 {
+            let y = -0.99 + 1.98 * i as f32 / 100.0;
+            let ray = Ray::new(Vec3::new(0.0, y, -1.0), Vec3::Z);
+            let hit = left.intersect(&ray, 0.0, f32::INFINITY).or(right.intersect(
+                &ray,
+                0.0,
+                f32::INFINITY,
+            ));
+            assert!(hit.is_some(), "ray at y = {y} passed between the triangles");
+        }
+    }
+
+    #[test]
+    fn hit_point_is_on_the_triangle() {
+        let tri = facing_minus_z();
+        let (p, err) = tri.hit_point(Vec2::new(0.25, 0.5));
+        assert!(p.abs_diff_eq(Vec3::new(0.0, 0.0, 0.0), 1e-6));
+        assert!(err.max_element() < 1e-6);
+    }
+
+    #[test]
+    fn degenerate_triangles_are_detected() {
+        assert!(Triangle::new(Vec3::ZERO, Vec3::X, Vec3::X * 2.0).is_degenerate());
+        assert!(Triangle::new(Vec3::ONE, Vec3::ONE, Vec3::ONE).is_degenerate());
+        assert!(!facing_minus_z().is_degenerate());
+    }
+
+    #[test]
+    fn triangles_from_the_same_numbers_are_equal_and_hash_equally() {
+        use std::collections::HashSet;
+        let mut set = HashSet::new();
+        for _ in 0..42 {
+            set.insert(Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y));
+            set.insert(Triangle::new(Vec3::new(-0.0, 0.0, -0.0), Vec3::X, Vec3::Y));
+        }
+        assert_eq!(set.len(), 1);
+    }
+}

@@ -1,0 +1,19 @@
+//! ronray: a ray tracer that renders scenes described in RON.
+//!
+//! The modules follow the data's path: a scene file is read and checked by [`scene`], whose
+//! values are built into geometry ([`geom`]), shaders ([`shade`]) and lights ([`light`])
+//! by the [`factory`] layer; [`accel`] builds the BVHs, [`render`] traces the image, and
+//! [`cli`] is the command line over all of it.
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod accel;
+pub mod cli;
+pub mod error;
+pub mod factory;
+pub mod geom;
+pub mod light;
+pub mod render;
+pub mod scene;
+pub mod shade;

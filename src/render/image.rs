@@ -1,0 +1,184 @@
+//! Turning colours into pixels and pixels into a PNG file, written atomically.
+
+use super::error::RenderError;
+use glam::Vec3;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// How a colour channel in [0, 1] becomes an 8-bit value.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Transfer {
+    /// The original's: `floor(c * 255)`, no gamma (contracts.md, "Numbers").
+    #[default]
+    Linear,
+    /// The sRGB transfer function, rounded to nearest (the peer benchmark's output).
+    Srgb,
+}
+
+impl Transfer {
+    /// The 8-bit value of channel `c` (clamped into [0, 1] first).
+    #[inline]
+    #[must_use]
+    pub fn encode(self, c: f32) -> u8 {
+        // Not `clamp`: it keeps NaN, and NaN must become 0.
+        #[allow(clippy::manual_clamp)]
+        let c = c.max(0.0).min(1.0);
+        match self {
+            Transfer::Linear => (c * 255.0).floor() as u8,
+            Transfer::Srgb => {
+                let s = if c <= 0.003_130_8 {
+                    12.92 * c
+                } else {
+                    1.055 * c.powf(1.0 / 2.4) - 0.055
+                };
+                (s * 255.0).round() as u8
+            }
+        }
+    }
+
+    /// The 8-bit RGB of a colour.
+    #[inline]
+    #[must_use]
+    pub fn encode_rgb(self, c: Vec3) -> [u8; 3] {
+        [self.encode(c.x), self.encode(c.y), self.encode(c.z)]
+    }
+}
+
+/// An 8-bit RGB image, rows top to bottom.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RgbImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height * 3` bytes, row-major.
+    pub pixels: Vec<u8>,
+}
+
+impl RgbImage {
+    /// The pixel at `(x, y)`.
+    #[must_use]
+    pub fn get(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = (y as usize * self.width as usize + x as usize) * 3;
+        [self.pixels[i], self.pixels[i + 1], self.pixels[i + 2]]
+    }
+
+    /// Encodes the image as PNG bytes.
+    ///
+    /// # Errors
+    /// If the encoder fails (`path` only names the file in the message).
+    pub fn to_png(&self, path: &Path) -> Result<Vec<u8>, RenderError> {
+        use image::ImageEncoder;
+        let mut out = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(
+                &self.pixels,
+                self.width,
+                self.height,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| RenderError::Encode {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+        Ok(out)
+    }
+
+    /// Writes the image as PNG to `path`, atomically: the bytes go to a temporary file in
+    /// the same folder, which is renamed over `path` only once complete, so a failed or
+    /// interrupted write never leaves a partial image behind.
+    ///
+    /// # Errors
+    /// If the extension is not `.png`, or the file cannot be written.
+    pub fn write_png(&self, path: &Path) -> Result<(), RenderError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        if ext.as_deref() != Some("png") {
+            return Err(RenderError::Unsupported {
+                path: path.to_path_buf(),
+                message: "only PNG output is supported; name the file *.png".into(),
+            });
+        }
+        let bytes = self.to_png(path)?;
+        write_atomically(path, &bytes)
+    }
+}
+
+fn temp_path_for(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.ronray-{}.tmp", std::process::id()))
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+///
+/// # Errors
+/// If the temporary file cannot be written or renamed.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+    let tmp = temp_path_for(path);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    result.map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        RenderError::Write {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_truncates() {
+        assert_eq!(Transfer::Linear.encode(1.0), 255);
+        assert_eq!(Transfer::Linear.encode(0.999), 254);
+        assert_eq!(Transfer::Linear.encode(0.0), 0);
+        assert_eq!(Transfer::Linear.encode(0.05), 12);
+        assert_eq!(Transfer::Linear.encode(f32::NAN), 0);
+    }
+
+    #[test]
+    fn srgb_matches_the_benchmark_background() {
+        assert_eq!(
+            Transfer::Srgb.encode_rgb(Vec3::new(0.05, 0.05, 0.1)),
+            [63, 63, 89]
+        );
+        assert_eq!(Transfer::Srgb.encode(1.0), 255);
+    }
+
+    #[test]
+    fn write_refuses_other_formats_and_leaves_nothing_behind() {
+        let dir = std::env::temp_dir().join(format!("ronray-image-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = RgbImage {
+            width: 1,
+            height: 1,
+            pixels: vec![1, 2, 3],
+        };
+        assert!(matches!(
+            img.write_png(&dir.join("x.jpg")),
+            Err(RenderError::Unsupported { .. })
+        ));
+        let missing = dir.join("no-such-dir").join("x.png");
+        assert!(img.write_png(&missing).is_err());
+        img.write_png(&dir.join("ok.png")).unwrap();
+        let names: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("ok.png")]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,122 @@
+//! Rendering: camera, sampling, tracing and image output.
+//!
+//! Every pixel is a pure function of the scene and its coordinates, so rows can be traced
+//! on any number of threads in any order and the bytes come out the same.
+
+pub mod camera;
+pub mod compare;
+pub mod error;
+pub mod image;
+pub mod sampler;
+pub mod stats;
+pub mod tracer;
+
+pub use error::RenderError;
+pub use image::{RgbImage, Transfer};
+pub use sampler::SamplePattern;
+pub use stats::{PhaseTimes, RayCounts};
+pub use tracer::Tracer;
+
+use crate::accel::Accel;
+use crate::scene::Scene;
+use rayon::prelude::*;
+
+/// The image a scene asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ImageSettings {
+    /// Width in pixels (>= 1).
+    pub width: u32,
+    /// Height in pixels (>= 1).
+    pub height: u32,
+    /// Samples per axis (>= 1): `samples^2` camera rays per pixel.
+    pub samples: u32,
+    /// Where the samples go inside a pixel.
+    pub pattern: SamplePattern,
+    /// How colours become 8-bit values.
+    pub transfer: Transfer,
+}
+
+/// How to run a render (not part of the scene: the same scene gives the same bytes
+/// whatever these are).
+#[derive(Debug, Clone, Default)]
+pub struct RenderOptions {
+    /// Worker threads; `None` uses rayon's default (every core, or `RAYON_NUM_THREADS`).
+    pub threads: Option<usize>,
+    /// Show a progress bar on standard error.
+    pub progress: bool,
+}
+
+/// A finished render.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// The pixels.
+    pub image: RgbImage,
+    /// The rays it cast.
+    pub counts: RayCounts,
+}
+
+/// Renders `scene` with its acceleration structure.
+///
+/// # Errors
+/// If the thread pool cannot be started.
+pub fn render(
+    scene: &Scene,
+    accel: &Accel,
+    options: &RenderOptions,
+) -> Result<Rendered, RenderError> {
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = options.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().map_err(|e| RenderError::Threads {
+        threads: options.threads.unwrap_or(0),
+        message: e.to_string(),
+    })?;
+    let (width, height) = (scene.image.width, scene.image.height);
+    let transfer = scene.image.transfer;
+    let tracer = Tracer::new(scene, accel);
+    let progress = options.progress.then(|| {
+        let bar = indicatif::ProgressBar::new(u64::from(height));
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} rendering [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar
+    });
+    let row_bytes = width as usize * 3;
+    let mut pixels = vec![0u8; row_bytes * height as usize];
+    let counts = pool.install(|| {
+        pixels
+            .par_chunks_mut(row_bytes)
+            .enumerate()
+            .map(|(py, row)| {
+                let mut counts = RayCounts::default();
+                for (px, out) in row.chunks_exact_mut(3).enumerate() {
+                    let c = tracer.pixel(px as u32, py as u32, &mut counts);
+                    out.copy_from_slice(&transfer.encode_rgb(c));
+                }
+                if let Some(bar) = &progress {
+                    bar.inc(1);
+                }
+                counts
+            })
+            .reduce(RayCounts::default, |mut a, b| {
+                a += b;
+                a
+            })
+    });
+    if let Some(bar) = progress {
+        bar.finish_and_clear();
+    }
+    Ok(Rendered {
+        image: RgbImage {
+            width,
+            height,
+            pixels,
+        },
+        counts,
+    })
+}

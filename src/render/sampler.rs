@@ -1,0 +1,98 @@
+//! Where inside a pixel the camera rays go (contracts.md, "Image sampling").
+
+/// The placement of the `s x s` samples of a pixel.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SamplePattern {
+    /// The original's: offsets `(i - s/2) / s` of a pixel from its top-left corner, `s/2`
+    /// rounded down (for s = 2: -1/2 and 0). The reference image uses it.
+    #[default]
+    Spec,
+    /// Offsets `(i + 1/2) / s`: samples centred in their sub-cells, one sample at the
+    /// pixel centre for s = 1 (the peer benchmark's convention).
+    Centered,
+}
+
+/// The sample positions of every pixel of a `width x height` image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sampler {
+    per_axis: u32,
+    offsets: Vec<f32>,
+    width: f32,
+    height: f32,
+}
+
+impl Sampler {
+    /// `per_axis x per_axis` samples per pixel in `pattern` (the factory checked
+    /// `per_axis >= 1`).
+    #[must_use]
+    pub fn new(width: u32, height: u32, per_axis: u32, pattern: SamplePattern) -> Self {
+        let s = per_axis as f32;
+        let offsets = (0..per_axis)
+            .map(|i| match pattern {
+                SamplePattern::Spec => (i as f32 - (per_axis / 2) as f32) / s,
+                SamplePattern::Centered => (i as f32 + 0.5) / s,
+            })
+            .collect();
+        Self {
+            per_axis,
+            offsets,
+            width: width as f32,
+            height: height as f32,
+        }
+    }
+
+    /// Samples per axis.
+    #[must_use]
+    pub fn per_axis(&self) -> u32 {
+        self.per_axis
+    }
+
+    /// The number of samples of one pixel.
+    #[must_use]
+    pub fn per_pixel(&self) -> u32 {
+        self.per_axis * self.per_axis
+    }
+
+    /// The normalised film points of pixel `(px, py)`: `x = (px + offset_i) / W`,
+    /// `y = (py + offset_j) / H`, rows (j) outer.
+    #[inline]
+    pub fn points(&self, px: u32, py: u32) -> impl Iterator<Item = (f32, f32)> + '_ {
+        let (fx, fy) = (px as f32, py as f32);
+        self.offsets.iter().flat_map(move |&oj| {
+            self.offsets
+                .iter()
+                .map(move |&oi| ((fx + oi) / self.width, (fy + oj) / self.height))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_by_two_spec_offsets_are_minus_half_and_zero() {
+        let s = Sampler::new(640, 480, 2, SamplePattern::Spec);
+        let pts: Vec<_> = s.points(10, 20).collect();
+        assert_eq!(pts.len(), 4);
+        assert_eq!(pts[0], (9.5 / 640.0, 19.5 / 480.0));
+        assert_eq!(pts[1], (10.0 / 640.0, 19.5 / 480.0));
+        assert_eq!(pts[3], (10.0 / 640.0, 20.0 / 480.0));
+    }
+
+    #[test]
+    fn centered_single_sample_is_the_pixel_centre() {
+        let s = Sampler::new(1024, 768, 1, SamplePattern::Centered);
+        assert_eq!(
+            s.points(0, 0).collect::<Vec<_>>(),
+            vec![(0.5 / 1024.0, 0.5 / 768.0)]
+        );
+    }
+
+    #[test]
+    fn odd_counts_round_half_down() {
+        let s = Sampler::new(1, 1, 3, SamplePattern::Spec);
+        let xs: Vec<f32> = s.points(0, 0).take(3).map(|p| p.0).collect();
+        assert_eq!(xs, vec![-1.0 / 3.0, 0.0, 1.0 / 3.0]);
+    }
+}

@@ -1,0 +1,40 @@
+//! What a render did: rays by kind, and time per phase (`ronray render --stats`).
+
+use serde::Serialize;
+use std::ops::AddAssign;
+
+/// Rays cast, by kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct RayCounts {
+    /// Camera rays.
+    pub primary: u64,
+    /// Camera rays that hit something.
+    pub primary_hits: u64,
+    /// Shadow rays (one per hit and light in front of the surface, for shaders that use
+    /// light).
+    pub shadow: u64,
+    /// Shadow rays that found a blocker.
+    pub shadow_blocked: u64,
+}
+
+impl AddAssign for RayCounts {
+    fn add_assign(&mut self, o: RayCounts) {
+        self.primary += o.primary;
+        self.primary_hits += o.primary_hits;
+        self.shadow += o.shadow;
+        self.shadow_blocked += o.shadow_blocked;
+    }
+}
+
+/// Seconds spent in each phase of `ronray render`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct PhaseTimes {
+    /// Reading and checking the scene and its OBJ files.
+    pub load_s: f64,
+    /// Building the BVHs.
+    pub build_s: f64,
+    /// Tracing.
+    pub render_s: f64,
+    /// Encoding and writing the image.
+    pub write_s: f64,
+}

@@ -1,0 +1,156 @@
+//! Tracing: the colour of one pixel, a pure function of the scene and the pixel.
+//!
+//! A camera ray finds its nearest hit; only then is the surface record built, with a UV
+//! only if the hit object's shader reads one. Shadow rays are cast only when a shader asks
+//! (Phong, for lights in front of the surface), leave the surface through
+//! [`offset_ray_origin`], and stop at the first blocker.
+
+use super::sampler::Sampler;
+use super::stats::RayCounts;
+use crate::accel::Accel;
+use crate::geom::robust::{EPS, offset_ray_origin};
+use crate::geom::{Intersection, Ray, Shape, SurfaceHit};
+use crate::scene::Scene;
+use crate::shade::{Color, LightVisibility};
+use glam::{Vec2, Vec3};
+
+/// Traces rays through a built scene.
+#[derive(Debug)]
+pub struct Tracer<'a> {
+    scene: &'a Scene,
+    accel: &'a Accel,
+    sampler: Sampler,
+}
+
+/// Camera rays count hits from this distance on (contracts.md: t >= EPS).
+pub const T_MIN_PRIMARY: f32 = EPS;
+
+impl<'a> Tracer<'a> {
+    /// A tracer for `scene` with its acceleration structure.
+    #[must_use]
+    pub fn new(scene: &'a Scene, accel: &'a Accel) -> Self {
+        let img = &scene.image;
+        Self {
+            scene,
+            accel,
+            sampler: Sampler::new(img.width, img.height, img.samples, img.pattern),
+        }
+    }
+
+    /// The mean colour of pixel `(px, py)` over its samples (not yet quantised).
+    #[inline]
+    pub fn pixel(&self, px: u32, py: u32, counts: &mut RayCounts) -> Vec3 {
+        let mut sum = Vec3::ZERO;
+        for (x, y) in self.sampler.points(px, py) {
+            let ray = self.scene.camera.ray(x, y);
+            sum += self.trace(&ray, counts).to_vec();
+        }
+        sum / self.sampler.per_pixel() as f32
+    }
+
+    /// The colour seen along a camera ray.
+    #[inline]
+    pub fn trace(&self, ray: &Ray, counts: &mut RayCounts) -> Color {
+        counts.primary += 1;
+        let objects = &self.scene.objects;
+        let Some(isect) = self
+            .accel
+            .intersect(objects, ray, T_MIN_PRIMARY, f32::INFINITY)
+        else {
+            return self.scene.background;
+        };
+        counts.primary_hits += 1;
+        let object = &objects[isect.object as usize];
+        let needs = self.scene.shaders.needs(object.shader);
+        let hit = surface(&object.shape, &isect, ray, needs.uv);
+        let mut shadows = ShadowRays {
+            tracer: self,
+            counts,
+        };
+        self.scene.shaders.shade(
+            object.shader,
+            &hit,
+            ray.dir,
+            &self.scene.lights,
+            &mut shadows,
+        )
+    }
+}
+
+/// The surface record of the winning hit.
+#[inline]
+fn surface(shape: &Shape, isect: &Intersection, ray: &Ray, needs_uv: bool) -> SurfaceHit {
+    match shape {
+        Shape::Plane(p) => {
+            let (point, point_error) = p.hit_point(ray, isect.t);
+            let uv = if needs_uv { p.uv(point) } else { Vec2::ZERO };
+            SurfaceHit {
+                point,
+                point_error,
+                normal: p.normal(),
+                uv,
+            }
+        }
+        Shape::Sphere(s) => {
+            let (point, point_error) = s.hit_point(ray, isect.t);
+            let normal = s.normal(point);
+            let uv = if needs_uv { s.uv(normal) } else { Vec2::ZERO };
+            SurfaceHit {
+                point,
+                point_error,
+                normal,
+                uv,
+            }
+        }
+        Shape::Triangle(t) => triangle_surface(t, isect),
+        Shape::Mesh(m) => triangle_surface(&m.triangles[isect.triangle as usize], isect),
+    }
+}
+
+#[inline]
+fn triangle_surface(t: &crate::geom::Triangle, isect: &Intersection) -> SurfaceHit {
+    let (point, point_error) = t.hit_point(isect.bary);
+    SurfaceHit {
+        point,
+        point_error,
+        normal: t.normal(),
+        uv: isect.bary,
+    }
+}
+
+/// Casts shadow rays for the shaders, counting them.
+struct ShadowRays<'t, 'a> {
+    tracer: &'t Tracer<'a>,
+    counts: &'t mut RayCounts,
+}
+
+impl LightVisibility for ShadowRays<'_, '_> {
+    #[inline]
+    fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool {
+        self.counts.shadow += 1;
+        let origin = offset_ray_origin(
+            hit.point,
+            hit.point_error,
+            normal,
+            light_position - hit.point,
+        );
+        let to_light = light_position - origin;
+        let distance = to_light.length();
+        if distance.is_nan() || distance <= 0.0 {
+            return true;
+        }
+        let ray = Ray::new(origin, to_light / distance);
+        // From an offset origin no re-hit of the source surface is possible at t > 0, so
+        // any positive distance counts; up to the light itself.
+        let blocked = self.tracer.accel.occluded(
+            &self.tracer.scene.objects,
+            &ray,
+            f32::MIN_POSITIVE,
+            distance,
+        );
+        if blocked {
+            self.counts.shadow_blocked += 1;
+        }
+        !blocked
+    }
+}

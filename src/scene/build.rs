@@ -1,0 +1,633 @@
+//! From the parsed format types to a [`Scene`]: every value goes through the factory layer,
+//! and every problem becomes a [`Finding`] at its scene path.
+//!
+//! Each item (an object, a named or inline shader, a light, the camera, the image) reports
+//! at most one error: the first in the spec's order, as the factory finds it. Across the
+//! file every item is checked, so one run reports every broken item. Shader names are
+//! resolved on demand, depth first, so a shader is built once however often it is used,
+//! and a cycle of names is reported instead of recursing forever.
+
+use super::format::{
+    CameraDef, HandednessDef, ImageDef, LightDef, Maybe, ObjectDef, PatternDef, SceneDef,
+    ShaderDef, ShaderRef, TransferDef,
+};
+use super::path::ScenePath;
+use super::suggest::nearest;
+use super::{Object, Scene};
+use crate::error::ErrorKind;
+use crate::factory::{self, FactoryError, FileLocation};
+use crate::geom::{Aabb, Shape};
+use crate::render::ImageSettings;
+use crate::render::camera::{Camera, Handedness};
+use crate::render::image::Transfer;
+use crate::render::sampler::SamplePattern;
+use crate::shade::{Color, ShaderId, ShaderTable};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+/// A problem or warning found while building, before it is given a line and column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    /// Error or warning.
+    pub severity: super::Severity,
+    /// The error kind's code, or the warning's code.
+    pub code: String,
+    /// Where in the scene.
+    pub path: ScenePath,
+    /// Point at the map key of `path` rather than its value (a shader's name).
+    pub at_key: bool,
+    /// The sentence.
+    pub message: String,
+    /// Label under the value.
+    pub label: Option<String>,
+    /// How to fix it.
+    pub help: Option<String>,
+    /// Further context.
+    pub notes: Vec<String>,
+    /// A place in another file (an OBJ file) where the problem is.
+    pub external: Option<Box<FileLocation>>,
+}
+
+impl Finding {
+    /// An error of `kind` at `path`.
+    #[must_use]
+    pub fn error(kind: ErrorKind, path: ScenePath, message: impl Into<String>) -> Self {
+        Self {
+            severity: super::Severity::Error,
+            code: super::error::kind_code(kind).to_owned(),
+            path,
+            at_key: false,
+            message: message.into(),
+            label: None,
+            help: None,
+            notes: Vec::new(),
+            external: None,
+        }
+    }
+
+    /// A warning with code `code` at `path`.
+    #[must_use]
+    pub fn warning(code: &str, path: ScenePath, message: impl Into<String>) -> Self {
+        Self {
+            severity: super::Severity::Warning,
+            code: code.to_owned(),
+            ..Self::error(ErrorKind::Parse, path, message)
+        }
+    }
+
+    fn from_factory(e: FactoryError, item: &ScenePath) -> Self {
+        let path = match e.arg {
+            Some(arg) => item.field(arg),
+            None => item.clone(),
+        };
+        Self {
+            label: e.label,
+            help: e.help,
+            external: e.file_location,
+            ..Self::error(e.kind, path, e.message)
+        }
+    }
+
+    fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    fn with_label(mut self, label: impl Into<String>) -> Self {
+        self.label = Some(label.into());
+        self
+    }
+}
+
+/// The scene, if every item was valid, and everything found on the way.
+#[derive(Debug)]
+pub struct Built {
+    /// The scene, when no finding is an error.
+    pub scene: Option<Scene>,
+    /// Errors and warnings, in the order they were found.
+    pub findings: Vec<Finding>,
+    /// Per object, the file imported (for meshes).
+    pub imports: Vec<Option<PathBuf>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Named {
+    Unvisited,
+    InProgress,
+    Done(ShaderId),
+    Failed,
+}
+
+enum Resolved {
+    Id(ShaderId),
+    /// The definition had errors, already reported; a stand-in id lets checking go on.
+    Invalid(ShaderId),
+    /// The reference itself is the problem (unknown name, cycle).
+    Broken(Finding),
+}
+
+struct Builder<'a> {
+    def: &'a SceneDef,
+    base_dir: &'a Path,
+    findings: Vec<Finding>,
+    table: ShaderTable,
+    named: Vec<Named>,
+    used: Vec<bool>,
+    stack: Vec<String>,
+    stand_in: ShaderId,
+}
+
+/// Builds `def`, resolving OBJ paths against `base_dir`.
+#[must_use]
+pub fn build(def: &SceneDef, base_dir: &Path) -> Built {
+    let mut table = ShaderTable::new();
+    let stand_in =
+        factory::shader::single_color(&mut table, Vec3::ZERO).expect("black is a valid colour");
+    let mut b = Builder {
+        def,
+        base_dir,
+        findings: Vec::new(),
+        table,
+        named: vec![Named::Unvisited; def.shaders.0.len()],
+        used: vec![false; def.shaders.0.len()],
+        stack: Vec::new(),
+        stand_in,
+    };
+    let root = ScenePath::root();
+    let camera = b.camera(&def.camera, &root.field("camera"));
+    let image = b.image(&def.image, &root.field("image"));
+    let background = b.color(
+        def.background.into(),
+        &root.field("background"),
+        "background colour",
+    );
+    let lights: Vec<_> = def
+        .lights
+        .iter()
+        .enumerate()
+        .filter_map(|(i, l)| b.light(l, &root.field("lights").index(i)))
+        .collect();
+    let mut objects = Vec::new();
+    let mut imports = Vec::new();
+    for (i, o) in def.objects.iter().enumerate() {
+        let path = root.field("objects").index(i);
+        let (object, import) = b.object(o, &path);
+        if let Some(object) = object {
+            objects.push((object, path));
+            imports.push(import);
+        }
+    }
+    // Shaders nothing refers to are still checked, then reported as unused.
+    for (i, (name, _)) in def.shaders.0.iter().enumerate() {
+        if b.named[i] == Named::Unvisited {
+            let _ = b.resolve_name(name, &root.field("shaders").key(name), false);
+        }
+        if !b.used[i] {
+            let mut f = Finding::warning(
+                "unused_shader",
+                root.field("shaders").key(name),
+                format!("shader `{name}` is defined but never used"),
+            );
+            f.at_key = true;
+            b.findings
+                .push(f.with_help("remove it, or refer to it from an object's `shader`"));
+        }
+    }
+    if let Some(camera) = &camera {
+        b.warn_behind_camera(camera, &objects);
+    }
+    b.warn_lights_inside(&lights, &objects);
+    let failed = b
+        .findings
+        .iter()
+        .any(|f| f.severity == super::Severity::Error);
+    let scene = match (camera, image, background, failed) {
+        (Some(camera), Some(image), Some(background), false) => Some(Scene {
+            camera,
+            image,
+            background,
+            lights: lights.into_iter().map(|(l, _)| l).collect(),
+            shaders: b.table,
+            objects: objects.into_iter().map(|(o, _)| o).collect(),
+        }),
+        _ => None,
+    };
+    Built {
+        scene,
+        findings: b.findings,
+        imports,
+    }
+}
+
+impl Builder<'_> {
+    fn report(&mut self, e: FactoryError, item: &ScenePath) {
+        self.findings.push(Finding::from_factory(e, item));
+    }
+
+    fn camera(&mut self, c: &CameraDef, path: &ScenePath) -> Option<Camera> {
+        let args = factory::camera::CameraArgs {
+            position: c.position.into(),
+            look_at: c.look_at.into(),
+            up: c.up.into(),
+            distance: c.distance,
+            width: c.width,
+            height: c.height,
+            handedness: match c.handedness {
+                HandednessDef::Left => Handedness::Left,
+                HandednessDef::Right => Handedness::Right,
+            },
+        };
+        factory::camera::camera(args)
+            .map_err(|e| self.report(e, path))
+            .ok()
+    }
+
+    fn image(&mut self, i: &ImageDef, path: &ScenePath) -> Option<ImageSettings> {
+        let pattern = match i.pattern {
+            PatternDef::Spec => SamplePattern::Spec,
+            PatternDef::Centered => SamplePattern::Centered,
+        };
+        let transfer = match i.transfer {
+            TransferDef::Linear => Transfer::Linear,
+            TransferDef::Srgb => Transfer::Srgb,
+        };
+        factory::camera::image(i.width, i.height, i.samples, pattern, transfer)
+            .map_err(|e| self.report(e, path))
+            .ok()
+    }
+
+    fn color(&mut self, rgb: Vec3, path: &ScenePath, what: &str) -> Option<Color> {
+        factory::shader::color("color", what, rgb)
+            .map_err(|mut e| {
+                e.arg = None;
+                self.report(e, path);
+            })
+            .ok()
+    }
+
+    fn light(
+        &mut self,
+        l: &LightDef,
+        path: &ScenePath,
+    ) -> Option<(crate::light::Light, ScenePath)> {
+        match l {
+            LightDef::Point { position, color } => {
+                factory::light::point_light((*position).into(), (*color).into())
+                    .map_err(|e| self.report(e, path))
+                    .ok()
+                    .map(|l| (l, path.clone()))
+            }
+        }
+    }
+
+    /// The shader a `shader`-like field refers to: `(id, problem with the reference)`.
+    fn shader_arg(
+        &mut self,
+        field: &Maybe<ShaderRef>,
+        path: &ScenePath,
+    ) -> (Option<ShaderId>, Option<Finding>) {
+        match field {
+            Maybe::Absent => (None, None),
+            Maybe::Present(r) => match self.resolve(r, path) {
+                Resolved::Id(id) | Resolved::Invalid(id) => (Some(id), None),
+                Resolved::Broken(f) => (None, Some(f)),
+            },
+        }
+    }
+
+    fn resolve(&mut self, r: &ShaderRef, path: &ScenePath) -> Resolved {
+        match r {
+            ShaderRef::Name(name) => self.resolve_name(name, path, true),
+            ShaderRef::Inline(def) => match self.shader_def(def, path) {
+                Some(id) => Resolved::Id(id),
+                None => Resolved::Invalid(self.stand_in),
+            },
+        }
+    }
+
+    fn resolve_name(&mut self, name: &str, referrer: &ScenePath, mark_used: bool) -> Resolved {
+        let def = self.def;
+        let Some(index) = def.shaders.0.iter().position(|(n, _)| n == name) else {
+            let mut f = Finding::error(
+                ErrorKind::NotFound,
+                referrer.clone(),
+                format!("unknown shader `{name}`"),
+            )
+            .with_label("no shader has this name");
+            let names: Vec<&str> = def.shaders.names().collect();
+            if let Some(s) = nearest(name, names.iter().copied()) {
+                f = f.with_help(format!("did you mean `{s}`?"));
+            }
+            if names.is_empty() {
+                f.notes.push("the scene defines no shaders; add them under `shaders: { ... }` or write one in place".into());
+            } else {
+                f.notes.push(format!(
+                    "defined shaders: {}",
+                    names
+                        .iter()
+                        .map(|n| format!("`{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+            return Resolved::Broken(f);
+        };
+        if mark_used {
+            self.used[index] = true;
+        }
+        match self.named[index] {
+            Named::Done(id) => Resolved::Id(id),
+            Named::Failed => Resolved::Invalid(self.stand_in),
+            Named::InProgress => {
+                let start = self.stack.iter().position(|n| n == name).unwrap_or(0);
+                let mut cycle: Vec<String> = self.stack[start..]
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect();
+                cycle.push(format!("`{name}`"));
+                let f = Finding::error(
+                    ErrorKind::InvalidArgument,
+                    referrer.clone(),
+                    format!("shader `{name}` refers to itself: {}", cycle.join(" -> ")),
+                )
+                .with_label("this reference closes the cycle")
+                .with_help(
+                    "a shader cannot contain itself; make one of these refer to another shader",
+                );
+                Resolved::Broken(f)
+            }
+            Named::Unvisited => {
+                self.named[index] = Named::InProgress;
+                self.stack.push(name.to_owned());
+                let path = ScenePath::root().field("shaders").key(name);
+                let built = self.shader_def(&def.shaders.0[index].1, &path);
+                self.stack.pop();
+                self.named[index] = built.map_or(Named::Failed, Named::Done);
+                match built {
+                    Some(id) => Resolved::Id(id),
+                    None => Resolved::Invalid(self.stand_in),
+                }
+            }
+        }
+    }
+
+    /// Builds one shader definition; reports its first problem and returns `None` on error.
+    fn shader_def(&mut self, def: &ShaderDef, path: &ScenePath) -> Option<ShaderId> {
+        let result = match def {
+            ShaderDef::SingleColor(rgb) => {
+                factory::shader::single_color(&mut self.table, (*rgb).into()).map_err(|mut e| {
+                    e.arg = None;
+                    (e, None)
+                })
+            }
+            ShaderDef::Checkerboard { even, odd, scale } => {
+                let (even, even_problem) = self.shader_arg(even, &path.field("even"));
+                let (odd, odd_problem) = self.shader_arg(odd, &path.field("odd"));
+                factory::shader::checkerboard(&mut self.table, even, odd, *scale).map_err(|e| {
+                    let substitute = match e.arg {
+                        Some("even") => even_problem,
+                        Some("odd") => odd_problem,
+                        _ => None,
+                    };
+                    (e, substitute)
+                })
+            }
+            ShaderDef::Phong {
+                inner,
+                ambient,
+                diffuse,
+                specular,
+                shininess,
+                two_sided,
+            } => {
+                let (inner, inner_problem) = self.shader_arg(inner, &path.field("inner"));
+                let args = factory::shader::PhongArgs {
+                    inner,
+                    ambient: ambient.as_option().map(|a| (*a).into()),
+                    diffuse: *diffuse,
+                    specular: *specular,
+                    shininess: *shininess,
+                    two_sided: *two_sided,
+                };
+                factory::shader::phong(&mut self.table, args).map_err(|e| {
+                    let substitute = if e.arg == Some("inner") {
+                        inner_problem
+                    } else {
+                        None
+                    };
+                    (e, substitute)
+                })
+            }
+        };
+        match result {
+            Ok(id) => Some(id),
+            Err((e, substitute)) => {
+                let f = substitute.unwrap_or_else(|| Finding::from_factory(e, path));
+                self.findings.push(f);
+                None
+            }
+        }
+    }
+
+    /// The object's shader, or the finding that explains why there is none.
+    fn object_shader(
+        &mut self,
+        field: &Maybe<ShaderRef>,
+        item: &ScenePath,
+        kind: &str,
+    ) -> Result<ShaderId, Box<Finding>> {
+        match self.shader_arg(field, &item.field("shader")) {
+            (Some(id), _) => Ok(id),
+            (None, Some(problem)) => Err(Box::new(problem)),
+            (None, None) => Err(Box::new(Finding::error(
+                ErrorKind::InvalidArgument,
+                item.field("shader"),
+                format!("{kind} needs a shader, but `shader` is missing"),
+            )
+            .with_label("add `shader: \"name\"` here"))),
+        }
+    }
+
+    fn object(&mut self, o: &ObjectDef, path: &ScenePath) -> (Option<Object>, Option<PathBuf>) {
+        let kind = o.kind_name();
+        let shape = match o {
+            ObjectDef::Sphere { center, radius, .. } => {
+                factory::geom::sphere((*center).into(), *radius).map(Shape::Sphere)
+            }
+            ObjectDef::Plane { normal, point, .. } => {
+                factory::geom::plane((*normal).into(), (*point).into()).map(Shape::Plane)
+            }
+            ObjectDef::PlaneThrough { a, b, c, .. } => {
+                factory::geom::plane_from_points((*a).into(), (*b).into(), (*c).into())
+                    .map(Shape::Plane)
+            }
+            ObjectDef::Triangle { a, b, c, .. } => {
+                factory::geom::triangle((*a).into(), (*b).into(), (*c).into()).map(Shape::Triangle)
+            }
+            ObjectDef::Mesh {
+                file,
+                scale,
+                offset,
+                shader,
+            } => return self.mesh(file, *scale, offset, shader, path),
+        };
+        let shader = self.object_shader(o.shader(), path, kind);
+        match (shape, shader) {
+            (Err(e), _) => {
+                self.report(e, path);
+                (None, None)
+            }
+            (Ok(_), Err(f)) => {
+                self.findings.push(*f);
+                (None, None)
+            }
+            (Ok(shape), Ok(shader)) => (Some(Object { shape, shader }), None),
+        }
+    }
+
+    fn mesh(
+        &mut self,
+        file: &Maybe<String>,
+        scale: f32,
+        offset: &Maybe<super::format::Vec3Def>,
+        shader: &Maybe<ShaderRef>,
+        path: &ScenePath,
+    ) -> (Option<Object>, Option<PathBuf>) {
+        let (shader_id, shader_problem) = self.shader_arg(shader, &path.field("shader"));
+        let resolved = file.as_option().map(|f| self.base_dir.join(f));
+        let args = factory::obj::ObjArgs {
+            file: resolved.clone(),
+            file_as_written: file.as_option().cloned(),
+            shader: shader_id,
+            scale,
+            offset: offset.as_option().map(|o| (*o).into()),
+        };
+        match factory::obj::import(&args) {
+            Ok(import) => {
+                if scale <= 0.0 {
+                    let what = if scale == 0.0 {
+                        "collapses it to a point"
+                    } else {
+                        "mirrors it through the origin"
+                    };
+                    self.findings.push(
+                        Finding::warning("nonpositive_scale", path.field("scale"), format!("mesh scale {} {what}", factory::num(scale)))
+                            .with_label("scale <= 0")
+                            .with_help("a scale <= 0 is legal, but usually a sign slip; use a positive scale to keep the mesh as modelled"),
+                    );
+                }
+                if import.skipped_degenerate > 0 {
+                    let file_name = resolved
+                        .as_deref()
+                        .map(|p| p.display().to_string())
+                        .unwrap_or_default();
+                    self.findings.push(Finding::warning(
+                        "degenerate_triangles",
+                        path.field("file"),
+                        format!(
+                            "skipped {} of {} triangles in {file_name}: they have no area{}",
+                            import.skipped_degenerate,
+                            import.triangles,
+                            if scale == 0.0 { " at scale 0" } else { "" }
+                        ),
+                    ));
+                }
+                if import.mesh.is_empty() && import.skipped_degenerate == 0 {
+                    self.findings.push(Finding::warning(
+                        "empty_mesh",
+                        path.field("file"),
+                        "mesh has no triangles",
+                    ));
+                }
+                (
+                    Some(Object {
+                        shape: Shape::Mesh(import.mesh),
+                        shader: import.shader,
+                    }),
+                    resolved,
+                )
+            }
+            Err(e) => {
+                let f = if e.arg == Some("shader") {
+                    shader_problem
+                } else {
+                    None
+                };
+                let mut f = f.unwrap_or_else(|| Finding::from_factory(e, path));
+                if f.external.is_some() {
+                    f.notes.push(format!("imported by {path}"));
+                }
+                self.findings.push(f);
+                (None, resolved)
+            }
+        }
+    }
+
+    fn warn_behind_camera(&mut self, camera: &Camera, objects: &[(Object, ScenePath)]) {
+        let eye = camera.position();
+        let forward = camera.forward();
+        for (object, path) in objects {
+            let b = object.shape.bounds();
+            if !b.is_finite() || b.is_empty() {
+                continue;
+            }
+            let behind = corners(&b).iter().all(|&p| (p - eye).dot(forward) < 0.0);
+            if behind {
+                self.findings.push(
+                    Finding::warning(
+                        "behind_camera",
+                        path.clone(),
+                        format!(
+                            "{} lies entirely behind the camera and cannot be seen",
+                            object.shape.kind_name()
+                        ),
+                    )
+                    .with_help("check its position, or the camera's position and look_at"),
+                );
+            }
+        }
+    }
+
+    fn warn_lights_inside(
+        &mut self,
+        lights: &[(crate::light::Light, ScenePath)],
+        objects: &[(Object, ScenePath)],
+    ) {
+        for (light, lpath) in lights {
+            let p = light.position();
+            for (object, opath) in objects {
+                let inside = match &object.shape {
+                    Shape::Sphere(s) => (p - s.center()).length() < s.radius(),
+                    Shape::Mesh(m) => {
+                        m.bounds().contains(p) && m.is_closed() && m.contains_point(p)
+                    }
+                    _ => false,
+                };
+                if inside {
+                    self.findings.push(
+                        Finding::warning(
+                            "light_inside",
+                            lpath.field("position"),
+                            format!("light is inside the closed {} {opath}: it lights nothing outside it", object.shape.kind_name()),
+                        )
+                        .with_label("inside an object"),
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn corners(b: &Aabb) -> [Vec3; 8] {
+    let (l, h) = (b.min, b.max);
+    [
+        Vec3::new(l.x, l.y, l.z),
+        Vec3::new(h.x, l.y, l.z),
+        Vec3::new(l.x, h.y, l.z),
+        Vec3::new(h.x, h.y, l.z),
+        Vec3::new(l.x, l.y, h.z),
+        Vec3::new(h.x, l.y, h.z),
+        Vec3::new(l.x, h.y, h.z),
+        Vec3::new(h.x, h.y, h.z),
+    ]
+}

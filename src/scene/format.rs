@@ -1,0 +1,465 @@
+//! The scene file format: these serde types *are* the RON syntax, and the source of the
+//! JSON Schema in `schema/scene.schema.json` (`ronray schema`).
+//!
+//! A scene is a `Scene(...)` struct:
+//!
+//! ```ron
+//! Scene(
+//!     camera: (position: (0, 4, -10), look_at: (0, 0, 0), up: (0, 5, 0),
+//!              distance: 3, width: 4, height: 3),
+//!     image: (width: 640, height: 480, samples: 2),
+//!     lights: [Point(position: (-10, 10, -10), color: (1, 1, 1))],
+//!     shaders: {
+//!         "white": SingleColor((1, 1, 1)),
+//!         "blue": Phong(inner: SingleColor((0, 0, 1)), ambient: (0.05, 0.05, 0.05),
+//!                       diffuse: 0.4, specular: 1.0, shininess: 15),
+//!     },
+//!     objects: [Sphere(center: (0, 1, 0), radius: 1, shader: "blue")],
+//! )
+//! ```
+//!
+//! The types check only the shape of the text (field names, numbers where numbers
+//! belong); every value check lives in the factory layer, reached through
+//! [`super::build`]. Fields that the original could be handed as a missing (`null`)
+//! reference are [`Maybe`]: absent is allowed by the syntax and refused by the factory in
+//! the spec's order.
+
+use schemars::{JsonSchema, Schema, SchemaGenerator};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::borrow::Cow;
+
+/// Three numbers `(x, y, z)`: a point or a direction.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct Vec3Def(pub f32, pub f32, pub f32);
+
+impl From<Vec3Def> for glam::Vec3 {
+    fn from(v: Vec3Def) -> Self {
+        glam::Vec3::new(v.0, v.1, v.2)
+    }
+}
+
+/// A colour `(r, g, b)`, each channel in [0, 1] (values outside are clamped).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct RgbDef(pub f32, pub f32, pub f32);
+
+impl From<RgbDef> for glam::Vec3 {
+    fn from(v: RgbDef) -> Self {
+        glam::Vec3::new(v.0, v.1, v.2)
+    }
+}
+
+/// A value that may be left out. Unlike `Option`, a present value is written as it is
+/// (`shader: "blue"`, not `shader: Some("blue")`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Maybe<T> {
+    /// The field was written.
+    Present(T),
+    /// The field was left out.
+    #[default]
+    Absent,
+}
+
+impl<T> Maybe<T> {
+    /// The value, if present.
+    #[must_use]
+    pub fn as_option(&self) -> Option<&T> {
+        match self {
+            Maybe::Present(v) => Some(v),
+            Maybe::Absent => None,
+        }
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for Maybe<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        T::deserialize(d).map(Maybe::Present)
+    }
+}
+
+impl<T: Serialize> Serialize for Maybe<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Maybe::Present(v) => v.serialize(s),
+            Maybe::Absent => s.serialize_none(),
+        }
+    }
+}
+
+impl<T: JsonSchema> JsonSchema for Maybe<T> {
+    fn inline_schema() -> bool {
+        T::inline_schema()
+    }
+    fn schema_name() -> Cow<'static, str> {
+        T::schema_name()
+    }
+    fn schema_id() -> Cow<'static, str> {
+        T::schema_id()
+    }
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        T::json_schema(generator)
+    }
+}
+
+/// Named entries in file order (`{ "name": value, ... }`). A name defined twice is an
+/// error, not a silent overwrite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedMap<T>(pub Vec<(String, T)>);
+
+impl<T> Default for NamedMap<T> {
+    fn default() -> Self {
+        NamedMap(Vec::new())
+    }
+}
+
+impl<T> NamedMap<T> {
+    /// The value named `name`.
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<&T> {
+        self.0.iter().find(|(n, _)| n == name).map(|(_, v)| v)
+    }
+
+    /// The names, in file order.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.0.iter().map(|(n, _)| n.as_str())
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for NamedMap<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> serde::de::Visitor<'de> for V<T> {
+            type Value = NamedMap<T>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a map of names to definitions, such as { \"floor\": SingleColor((1, 1, 1)) }",
+                )
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Self::Value, A::Error> {
+                let mut entries: Vec<(String, T)> = Vec::new();
+                while let Some(name) = map.next_key::<String>()? {
+                    if entries.iter().any(|(n, _)| *n == name) {
+                        return Err(serde::de::Error::custom(format!(
+                            "shader `{name}` is defined twice"
+                        )));
+                    }
+                    let value = map.next_value()?;
+                    entries.push((name, value));
+                }
+                Ok(NamedMap(entries))
+            }
+        }
+        d.deserialize_map(V(std::marker::PhantomData))
+    }
+}
+
+impl<T: Serialize> Serialize for NamedMap<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<T: JsonSchema> JsonSchema for NamedMap<T> {
+    fn schema_name() -> Cow<'static, str> {
+        <std::collections::BTreeMap<String, T>>::schema_name()
+    }
+    fn json_schema(generator: &mut SchemaGenerator) -> Schema {
+        <std::collections::BTreeMap<String, T>>::json_schema(generator)
+    }
+}
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, rename = "Scene")]
+pub struct SceneDef {
+    /// The perspective camera.
+    pub camera: CameraDef,
+    /// Size and sampling of the rendered image.
+    pub image: ImageDef,
+    /// The colour of rays that hit nothing. Default: black.
+    #[serde(default = "black")]
+    pub background: RgbDef,
+    /// The lights. Default: none (every Phong surface shows only its ambient colour).
+    #[serde(default)]
+    pub lights: Vec<LightDef>,
+    /// Named shaders, referred to by name from objects and other shaders.
+    #[serde(default)]
+    pub shaders: NamedMap<ShaderDef>,
+    /// The objects of the scene.
+    #[serde(default)]
+    pub objects: Vec<ObjectDef>,
+}
+
+fn black() -> RgbDef {
+    RgbDef(0.0, 0.0, 0.0)
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// The perspective camera of the original (film of `width` x `height` at `distance` in front
+/// of the eye).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDef {
+    /// Where the eye is.
+    pub position: Vec3Def,
+    /// The point the camera looks at (the centre of the image).
+    pub look_at: Vec3Def,
+    /// Which way is up; any length, not parallel to the view direction.
+    pub up: Vec3Def,
+    /// Distance from the eye to the film.
+    pub distance: f32,
+    /// Film width (in scene units; with `distance` it sets the field of view).
+    pub width: f32,
+    /// Film height.
+    pub height: f32,
+    /// `Left` (the original's world: x right, y up, z away from the viewer) or `Right`.
+    /// Default: `Left`.
+    #[serde(default)]
+    pub handedness: HandednessDef,
+}
+
+/// The handedness of the world coordinates.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum HandednessDef {
+    /// x right, y up, z away from the viewer (the original's).
+    #[default]
+    Left,
+    /// x right, y up, z towards the viewer.
+    Right,
+}
+
+/// The rendered image.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImageDef {
+    /// Width in pixels (at least 1).
+    pub width: u32,
+    /// Height in pixels (at least 1).
+    pub height: u32,
+    /// Samples per axis: each pixel averages `samples x samples` camera rays (at least 1).
+    /// Default: 1. The reference scene uses 2.
+    #[serde(default = "one_u32")]
+    pub samples: u32,
+    /// Where samples sit in a pixel: `Spec` (the original's: offsets `(i - s/2)/s` from the
+    /// pixel's corner) or `Centered` (offsets `(i + 1/2)/s`). Default: `Spec`.
+    #[serde(default)]
+    pub pattern: PatternDef,
+    /// How colours become 8-bit values: `Linear` (the original's `floor(c * 255)`) or
+    /// `Srgb` (the sRGB curve, rounded). Default: `Linear`.
+    #[serde(default)]
+    pub transfer: TransferDef,
+}
+
+fn one_u32() -> u32 {
+    1
+}
+
+/// Sample placement inside a pixel.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum PatternDef {
+    /// The original's offsets `(i - s/2) / s` (s/2 rounded down).
+    #[default]
+    Spec,
+    /// Offsets `(i + 1/2) / s`: one sample at the pixel centre for `samples: 1`.
+    Centered,
+}
+
+/// Colour to 8-bit conversion.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+pub enum TransferDef {
+    /// `floor(c * 255)`, no gamma.
+    #[default]
+    Linear,
+    /// The sRGB transfer function, rounded to nearest.
+    Srgb,
+}
+
+/// A light source.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub enum LightDef {
+    /// A point light: no fall-off, light in every direction.
+    Point {
+        /// Where the light is.
+        position: Vec3Def,
+        /// Its colour.
+        color: RgbDef,
+    },
+}
+
+/// A shader, by the name of one defined in `shaders` or written in place.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(untagged)]
+pub enum ShaderRef {
+    /// The name of a shader in `shaders`.
+    Name(String),
+    /// A shader written in place.
+    Inline(Box<ShaderDef>),
+}
+
+/// A shader definition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub enum ShaderDef {
+    /// One colour everywhere, whatever the light: `SingleColor((r, g, b))`.
+    SingleColor(RgbDef),
+    /// Two shaders alternating on squares of side `scale` in the surface's UV coordinates.
+    Checkerboard {
+        /// The shader where `floor(u/scale) + floor(v/scale)` is even.
+        #[serde(default)]
+        even: Maybe<ShaderRef>,
+        /// The shader where it is odd.
+        #[serde(default)]
+        odd: Maybe<ShaderRef>,
+        /// The side of a square: a finite number greater than 1e-5.
+        scale: f32,
+    },
+    /// Phong lighting: `ambient + sum over visible lights of (light * inner) * diffuse *
+    /// max(0, N.L) + light * specular * max(0, R.L)^shininess`.
+    Phong {
+        /// The shader giving the surface colour.
+        #[serde(default)]
+        inner: Maybe<ShaderRef>,
+        /// Added as it is (not multiplied by the inner colour).
+        #[serde(default)]
+        ambient: Maybe<RgbDef>,
+        /// The diffuse factor kd (finite, >= 0).
+        diffuse: f32,
+        /// The specular factor ks (finite, >= 0).
+        specular: f32,
+        /// The shininess n (finite, >= 0).
+        shininess: f32,
+        /// Light both sides of a surface alike (the normal is turned towards the viewer).
+        /// Default: false, as in the original.
+        #[serde(default)]
+        two_sided: bool,
+    },
+}
+
+/// An object of the scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub enum ObjectDef {
+    /// A sphere.
+    Sphere {
+        /// Its centre.
+        center: Vec3Def,
+        /// Its radius (greater than 1e-5).
+        radius: f32,
+        /// Its shader.
+        #[serde(default)]
+        shader: Maybe<ShaderRef>,
+    },
+    /// An infinite plane through `point` with normal `normal` (any length but zero).
+    Plane {
+        /// The normal; it is not flipped towards the viewer.
+        normal: Vec3Def,
+        /// A point on the plane; UV coordinates are measured from it.
+        point: Vec3Def,
+        /// Its shader.
+        #[serde(default)]
+        shader: Maybe<ShaderRef>,
+    },
+    /// An infinite plane through three points: normal `normalize((b - a) x (c - a))`,
+    /// UV coordinates measured from `a`.
+    PlaneThrough {
+        /// First point, the support point.
+        a: Vec3Def,
+        /// Second point.
+        b: Vec3Def,
+        /// Third point (not on the line through `a` and `b`).
+        c: Vec3Def,
+        /// Its shader.
+        #[serde(default)]
+        shader: Maybe<ShaderRef>,
+    },
+    /// A triangle; its normal is `normalize((c - a) x (b - a))` and its UV the barycentric
+    /// weights of `b` and `c`.
+    Triangle {
+        /// First corner.
+        a: Vec3Def,
+        /// Second corner.
+        b: Vec3Def,
+        /// Third corner.
+        c: Vec3Def,
+        /// Its shader.
+        #[serde(default)]
+        shader: Maybe<ShaderRef>,
+    },
+    /// A triangle mesh from a Wavefront OBJ file (`v` and `f` lines), every vertex moved to
+    /// `vertex * scale + offset`.
+    Mesh {
+        /// The OBJ file, relative to the scene file's folder.
+        #[serde(default)]
+        file: Maybe<String>,
+        /// Uniform scale about the origin, applied first (finite; <= 0 is allowed).
+        /// Default: 1.
+        #[serde(default = "one")]
+        scale: f32,
+        /// Added after scaling. Write `(0, 0, 0)` to keep the mesh where it is.
+        #[serde(default)]
+        offset: Maybe<Vec3Def>,
+        /// The shader of every triangle.
+        #[serde(default)]
+        shader: Maybe<ShaderRef>,
+    },
+}
+
+impl ObjectDef {
+    /// The variant name as written in the file.
+    #[must_use]
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ObjectDef::Sphere { .. } => "Sphere",
+            ObjectDef::Plane { .. } => "Plane",
+            ObjectDef::PlaneThrough { .. } => "PlaneThrough",
+            ObjectDef::Triangle { .. } => "Triangle",
+            ObjectDef::Mesh { .. } => "Mesh",
+        }
+    }
+
+    /// The object's shader field.
+    #[must_use]
+    pub fn shader(&self) -> &Maybe<ShaderRef> {
+        match self {
+            ObjectDef::Sphere { shader, .. }
+            | ObjectDef::Plane { shader, .. }
+            | ObjectDef::PlaneThrough { shader, .. }
+            | ObjectDef::Triangle { shader, .. }
+            | ObjectDef::Mesh { shader, .. } => shader,
+        }
+    }
+}
+
+/// The names of the top-level fields, for suggestions.
+pub const SCENE_FIELDS: &[&str] = &[
+    "camera",
+    "image",
+    "background",
+    "lights",
+    "shaders",
+    "objects",
+];
+/// Object variant names.
+pub const OBJECT_VARIANTS: &[&str] = &["Sphere", "Plane", "PlaneThrough", "Triangle", "Mesh"];
+/// Shader variant names.
+pub const SHADER_VARIANTS: &[&str] = &["SingleColor", "Checkerboard", "Phong"];
+
+/// The JSON Schema of the scene format, as `ronray schema` prints it.
+#[must_use]
+pub fn json_schema() -> String {
+    let schema = schemars::schema_for!(SceneDef);
+    let mut s = serde_json::to_string_pretty(&schema).expect("a schema serialises");
+    s.push('\n');
+    s
+}

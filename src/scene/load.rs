@@ -1,0 +1,211 @@
+//! Reading a scene file: bytes -> text -> RON -> format types -> built scene, with every
+//! problem turned into a located [`Diagnostic`].
+
+use super::build::{Finding, build};
+use super::error::{Diagnostic, Location, SceneError, Severity, kind_code};
+use super::format::SceneDef;
+use super::outline::{Node, Outline};
+use super::path::ScenePath;
+use super::source::{SourceText, utf8_error_position};
+use super::{Scene, ron_error};
+use crate::error::ErrorKind;
+use std::cell::OnceCell;
+use std::path::{Path, PathBuf};
+
+/// A scene that loaded, with the warnings found on the way.
+#[derive(Debug)]
+pub struct Loaded {
+    /// The scene.
+    pub scene: Scene,
+    /// Warnings (never errors), in file order.
+    pub warnings: Vec<Diagnostic>,
+    /// The OBJ files the scene imported, in object order.
+    pub imports: Vec<PathBuf>,
+}
+
+/// Loads the scene file at `path`; OBJ files are resolved relative to its folder.
+///
+/// # Errors
+/// Every error found (the file missing, RON syntax, unknown fields, invalid values, broken
+/// OBJ files), each located, in file order, with the warnings.
+pub fn load(path: &Path) -> Result<Loaded, SceneError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| {
+        let (kind, message) = match e.kind() {
+            std::io::ErrorKind::NotFound => {
+                (ErrorKind::NotFound, format!("scene file not found: {name}"))
+            }
+            _ => (ErrorKind::Io, format!("cannot read scene file {name}: {e}")),
+        };
+        SceneError {
+            diagnostics: vec![Diagnostic::error(kind, message)],
+        }
+    })?;
+    if let Some((_, line, col)) = utf8_error_position(&bytes) {
+        let lossy = String::from_utf8_lossy(&bytes);
+        let source = SourceText::new(name.clone(), lossy.into_owned());
+        let mut d = Diagnostic::error(ErrorKind::Parse, "scene file is not valid UTF-8 text")
+            .with_label("invalid byte");
+        d.location = Some(Location {
+            file: name,
+            line,
+            column: col,
+            len: 1,
+            line_text: source.line_text(line).to_owned(),
+        });
+        d.help = Some("save the file as UTF-8".into());
+        return Err(SceneError {
+            diagnostics: vec![d],
+        });
+    }
+    let text = String::from_utf8(bytes).expect("checked to be UTF-8");
+    let base = path.parent().unwrap_or(Path::new("."));
+    load_str(SourceText::new(name, text), base)
+}
+
+/// Loads a scene from its text; `base_dir` is where relative OBJ paths start.
+///
+/// # Errors
+/// As [`load`].
+pub fn load_str(source: SourceText, base_dir: &Path) -> Result<Loaded, SceneError> {
+    let outline = OnceCell::new();
+    let def: SceneDef = match ron::from_str(source.text()) {
+        Ok(def) => def,
+        Err(e) => {
+            let diagnostics = ron_error::diagnose(&source, e, &outline);
+            return Err(SceneError { diagnostics });
+        }
+    };
+    let built = build(&def, base_dir);
+    let locator = Locator {
+        source: &source,
+        outline: &outline,
+    };
+    let mut diagnostics: Vec<Diagnostic> = built
+        .findings
+        .into_iter()
+        .map(|f| locator.diagnostic(f))
+        .collect();
+    sort_in_file_order(&mut diagnostics);
+    match built.scene {
+        Some(scene) if !diagnostics.iter().any(Diagnostic::is_error) => Ok(Loaded {
+            scene,
+            warnings: diagnostics,
+            imports: built.imports.into_iter().flatten().collect(),
+        }),
+        _ => Err(SceneError { diagnostics }),
+    }
+}
+
+/// Sorts diagnostics by their position in the scene file (errors before warnings at the
+/// same place); the sort is stable, so items keep the order they were checked in.
+pub fn sort_in_file_order(d: &mut [Diagnostic]) {
+    d.sort_by_key(|d| (d.order, d.severity != Severity::Error));
+}
+
+/// Turns scene paths into lines and columns, parsing the outline only when first needed.
+pub(crate) struct Locator<'a> {
+    pub source: &'a SourceText,
+    pub outline: &'a OnceCell<Option<Outline>>,
+}
+
+impl Locator<'_> {
+    pub(crate) fn outline(&self) -> Option<&Outline> {
+        self.outline
+            .get_or_init(|| Outline::parse(self.source.text()).ok())
+            .as_ref()
+    }
+
+    /// The location of byte span `start..end` of the scene file.
+    pub(crate) fn location_of_span(&self, start: usize, end: usize) -> Location {
+        span_location(self.source, start, end)
+    }
+
+    /// The node at `path` (or the nearest existing parent), with the byte span to mark.
+    pub(crate) fn node_span(&self, path: &ScenePath, at_key: bool) -> Option<(usize, usize)> {
+        let outline = self.outline()?;
+        let (node, matched) = outline.lookup_nearest(path);
+        let node = outline.unwrap_some(node);
+        if matched == path.segments().len() {
+            if at_key && let Some(super::path::Segment::Key(k)) = path.segments().last() {
+                let parent = outline.lookup(&path.parent())?;
+                if let Some(entry) = parent.entry(k) {
+                    return Some((entry.key.span.start, entry.key.span.end));
+                }
+            }
+            return Some((node.span.start, node.span.end));
+        }
+        // The value is absent: point at the name of the item that lacks it.
+        Some(item_head(node))
+    }
+
+    pub(crate) fn diagnostic(&self, f: Finding) -> Diagnostic {
+        let mut d = Diagnostic::error(ErrorKind::Parse, f.message);
+        d.severity = f.severity;
+        d.kind = f.code;
+        d.label = f.label;
+        d.help = f.help;
+        d.notes = f.notes;
+        if !f.path.is_root() {
+            d.path = Some(f.path.to_string());
+        }
+        let span = self.node_span(&f.path, f.at_key);
+        if let Some((start, _)) = span {
+            d.order = start;
+        }
+        match f.external {
+            Some(ext) => {
+                d.location = Some(Location {
+                    file: ext.path.display().to_string(),
+                    line: ext.line,
+                    column: ext.column,
+                    len: ext.len,
+                    line_text: ext.line_text,
+                });
+                if let Some((start, end)) = span {
+                    let l = self.location_of_span(start, end);
+                    if let Some(note) = d.notes.iter_mut().find(|n| n.starts_with("imported by ")) {
+                        *note = format!("{note}, at {}:{}:{}", l.file, l.line, l.column);
+                    }
+                }
+            }
+            None => d.location = span.map(|(s, e)| self.location_of_span(s, e)),
+        }
+        d
+    }
+}
+
+/// Where an item's head is: its name (`Sphere`) if it has one, else its opening bracket.
+fn item_head(node: &Node) -> (usize, usize) {
+    match node.name_span() {
+        Some(n) => (n.start, n.end),
+        None => (node.span.start, node.span.start + 1),
+    }
+}
+
+/// The location of a byte span, limited to its first line.
+pub(crate) fn span_location(source: &SourceText, start: usize, end: usize) -> Location {
+    let (line, column) = source.line_col(start);
+    let line_span = source.line_span(line);
+    let end = end.min(line_span.end).max(start);
+    let len = source
+        .text()
+        .get(start..end)
+        .map_or(1, |s| s.chars().count())
+        .max(1);
+    Location {
+        file: source.name().to_owned(),
+        line,
+        column,
+        len,
+        line_text: source.line_text(line).to_owned(),
+    }
+}
+
+/// A diagnostic for an error that has no scene location.
+#[must_use]
+pub fn plain_error(kind: ErrorKind, message: impl Into<String>) -> Diagnostic {
+    let mut d = Diagnostic::error(kind, message);
+    d.kind = kind_code(kind).to_owned();
+    d
+}

@@ -1,0 +1,53 @@
+//! Scenes: the RON format, loading, validation and diagnostics.
+//!
+//! The path of a scene file: [`load`] reads the text and parses it into the [`format`]
+//! types; [`build`] hands every value to the [`crate::factory`] layer, which checks it and
+//! makes geometry, shaders and lights; problems come back as [`Diagnostic`]s located at
+//! the value's line and column ([`outline`]) and rendered like rustc's ([`diagnostic`]).
+
+pub mod build;
+pub mod diagnostic;
+pub mod error;
+pub mod format;
+pub mod load;
+pub mod outline;
+pub mod path;
+mod ron_error;
+pub mod source;
+pub mod suggest;
+
+pub use error::{Diagnostic, Location, SceneError, Severity};
+pub use load::{Loaded, load, load_str};
+pub use path::ScenePath;
+
+use crate::geom::Shape;
+use crate::light::Light;
+use crate::render::ImageSettings;
+use crate::render::camera::Camera;
+use crate::shade::{Color, ShaderId, ShaderTable};
+
+/// An object of a built scene: a shape and its shader.
+#[derive(Debug, Clone)]
+pub struct Object {
+    /// The geometry.
+    pub shape: Shape,
+    /// The shader, in the scene's shader table.
+    pub shader: ShaderId,
+}
+
+/// A scene that passed every check: ready to accelerate and render.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// The image to render.
+    pub image: ImageSettings,
+    /// The colour of rays that hit nothing.
+    pub background: Color,
+    /// The lights.
+    pub lights: Vec<Light>,
+    /// Every shader, by id.
+    pub shaders: ShaderTable,
+    /// The objects, in file order.
+    pub objects: Vec<Object>,
+}

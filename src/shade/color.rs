@@ -1,0 +1,143 @@
+//! Colours: three channels in [0, 1], clamped whenever one is made (contracts.md,
+//! "Numbers").
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use std::ops::{Add, Mul};
+
+/// An RGB colour whose channels are always in [0, 1].
+///
+/// Every constructor and every operation clamps, as the original's `Color` did; NaN
+/// channels become 0, so no NaN ever reaches a pixel.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
+#[serde(from = "(f32, f32, f32)", into = "(f32, f32, f32)")]
+pub struct Color(Vec3);
+
+#[inline]
+#[allow(clippy::manual_clamp)] // `clamp` keeps NaN; a colour must not.
+fn clamp01(x: f32) -> f32 {
+    // `max` returns 0 for NaN: NaN never survives into a colour.
+    x.max(0.0).min(1.0)
+}
+
+impl Color {
+    /// Black.
+    pub const BLACK: Color = Color(Vec3::ZERO);
+    /// White.
+    pub const WHITE: Color = Color(Vec3::ONE);
+
+    /// The colour (r, g, b), each channel clamped into [0, 1].
+    #[inline]
+    #[must_use]
+    pub fn new(r: f32, g: f32, b: f32) -> Self {
+        Self::from_vec(Vec3::new(r, g, b))
+    }
+
+    /// The colour of a vector's components, clamped into [0, 1].
+    #[inline]
+    #[must_use]
+    pub fn from_vec(v: Vec3) -> Self {
+        Color(Vec3::new(clamp01(v.x), clamp01(v.y), clamp01(v.z)))
+    }
+
+    /// The channels as a vector.
+    #[inline]
+    #[must_use]
+    pub fn to_vec(self) -> Vec3 {
+        self.0
+    }
+
+    /// Red.
+    #[must_use]
+    pub fn r(self) -> f32 {
+        self.0.x
+    }
+
+    /// Green.
+    #[must_use]
+    pub fn g(self) -> f32 {
+        self.0.y
+    }
+
+    /// Blue.
+    #[must_use]
+    pub fn b(self) -> f32 {
+        self.0.z
+    }
+
+    /// Every channel times `k`, clamped.
+    #[inline]
+    #[must_use]
+    pub fn scale(self, k: f32) -> Self {
+        Self::from_vec(self.0 * k)
+    }
+
+    /// The spec's colour equality: every channel within EPS.
+    #[must_use]
+    pub fn approx_eq(self, other: Color) -> bool {
+        crate::geom::vec_approx_eq(self.0, other.0)
+    }
+}
+
+impl From<(f32, f32, f32)> for Color {
+    fn from((r, g, b): (f32, f32, f32)) -> Self {
+        Color::new(r, g, b)
+    }
+}
+
+impl From<Color> for (f32, f32, f32) {
+    fn from(c: Color) -> Self {
+        (c.0.x, c.0.y, c.0.z)
+    }
+}
+
+impl Add for Color {
+    type Output = Color;
+    /// Channel-wise sum, clamped.
+    #[inline]
+    fn add(self, rhs: Color) -> Color {
+        Color::from_vec(self.0 + rhs.0)
+    }
+}
+
+impl Mul for Color {
+    type Output = Color;
+    /// Channel-wise product (the spec's `*`), clamped.
+    #[inline]
+    fn mul(self, rhs: Color) -> Color {
+        Color::from_vec(self.0 * rhs.0)
+    }
+}
+
+/// Exact equality of the canonical channels (-0.0 cannot occur after clamping).
+impl PartialEq for Color {
+    fn eq(&self, other: &Self) -> bool {
+        self.0 == other.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colours_are_clamped_when_made() {
+        assert_eq!(Color::new(2.0, -1.0, 0.5), Color::new(1.0, 0.0, 0.5));
+        assert_eq!(
+            Color::new(f32::NAN, f32::INFINITY, f32::NEG_INFINITY),
+            Color::new(0.0, 1.0, 0.0)
+        );
+        assert_eq!(Color::WHITE + Color::WHITE, Color::WHITE);
+        assert_eq!(Color::new(0.5, 0.5, 0.5).scale(4.0), Color::WHITE);
+        assert_eq!(
+            Color::new(1.0, 0.5, 0.0) * Color::new(0.5, 0.5, 0.5),
+            Color::new(0.5, 0.25, 0.0)
+        );
+    }
+
+    #[test]
+    fn approx_eq_uses_eps() {
+        assert!(Color::new(0.5, 0.5, 0.5).approx_eq(Color::new(0.500001, 0.5, 0.5)));
+        assert!(!Color::new(0.5, 0.5, 0.5).approx_eq(Color::new(0.51, 0.5, 0.5)));
+    }
+}

@@ -1,0 +1,354 @@
+//! Shaders: what colour a surface has at a hit (contracts.md, "Shaders and light").
+//!
+//! Shaders refer to each other (a checkerboard of two shaders, Phong over an inner shader),
+//! so they live in one [`ShaderTable`] and refer to each other by [`ShaderId`]. The factory
+//! guarantees the references form no cycle. For each shader the table knows what it
+//! [`Needs`]: a hit whose shader reads no UV gets none computed, and a shader that ignores
+//! light casts no shadow ray.
+
+pub mod checkerboard;
+pub mod color;
+pub mod phong;
+pub mod single;
+
+pub use checkerboard::Checkerboard;
+pub use color::Color;
+pub use phong::Phong;
+pub use single::SingleColor;
+
+use crate::geom::SurfaceHit;
+use crate::light::Light;
+use glam::Vec3;
+
+/// The index of a shader in its [`ShaderTable`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ShaderId(pub u32);
+
+/// A shader: the closed set the factory builds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shader {
+    /// One colour everywhere.
+    SingleColor(SingleColor),
+    /// Two shaders on a grid.
+    Checkerboard(Checkerboard),
+    /// Phong lighting over an inner shader.
+    Phong(Phong),
+}
+
+/// What a shader reads from the hit and the scene.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Needs {
+    /// It reads the hit's UV.
+    pub uv: bool,
+    /// It asks whether lights reach the hit (casts shadow rays).
+    pub lights: bool,
+}
+
+impl Needs {
+    /// What either of two shaders needs.
+    #[must_use]
+    pub fn union(self, other: Needs) -> Needs {
+        Needs {
+            uv: self.uv || other.uv,
+            lights: self.lights || other.lights,
+        }
+    }
+}
+
+/// Answers whether a light reaches a surface point: the tracer casts the shadow ray.
+pub trait LightVisibility {
+    /// Whether nothing lies between `hit` and `light_position`. `normal` is the side of
+    /// the surface the light is on.
+    fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool;
+}
+
+/// All shaders of a scene, with what each needs.
+#[derive(Debug, Clone, Default)]
+pub struct ShaderTable {
+    shaders: Vec<Shader>,
+    needs: Vec<Needs>,
+}
+
+impl ShaderTable {
+    /// An empty table.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds `shader`, whose references must already be in the table, and returns its id.
+    ///
+    /// # Panics
+    /// If `shader` refers to an id not yet in the table (the factory adds children first,
+    /// which is also what rules out cycles).
+    pub fn push(&mut self, shader: Shader) -> ShaderId {
+        let needs = match shader {
+            Shader::SingleColor(_) => Needs::default(),
+            Shader::Checkerboard(c) => Needs {
+                uv: true,
+                lights: false,
+            }
+            .union(self.needs(c.even))
+            .union(self.needs(c.odd)),
+            Shader::Phong(p) => Needs {
+                uv: false,
+                lights: true,
+            }
+            .union(self.needs(p.inner)),
+        };
+        let id = ShaderId(u32::try_from(self.shaders.len()).expect("fewer than 2^32 shaders"));
+        self.shaders.push(shader);
+        self.needs.push(needs);
+        id
+    }
+
+    /// The shader with id `id`.
+    #[must_use]
+    pub fn get(&self, id: ShaderId) -> &Shader {
+        &self.shaders[id.0 as usize]
+    }
+
+    /// What shader `id` needs, its children included.
+    #[must_use]
+    pub fn needs(&self, id: ShaderId) -> Needs {
+        self.needs[id.0 as usize]
+    }
+
+    /// The number of shaders.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.shaders.len()
+    }
+
+    /// Whether the table is empty.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.shaders.is_empty()
+    }
+
+    /// The colour of shader `id` at `hit`, seen along `view_dir`.
+    ///
+    /// `hit.uv` is read only if [`Self::needs`] says so; `visibility` is asked only by Phong
+    /// and only for lights in front of the surface (N.L > 0, the assignment's "relevant"
+    /// lights).
+    pub fn shade(
+        &self,
+        id: ShaderId,
+        hit: &SurfaceHit,
+        view_dir: Vec3,
+        lights: &[Light],
+        visibility: &mut impl LightVisibility,
+    ) -> Color {
+        match *self.get(id) {
+            Shader::SingleColor(s) => s.color,
+            Shader::Checkerboard(c) => {
+                self.shade(c.pick(hit.uv), hit, view_dir, lights, visibility)
+            }
+            Shader::Phong(p) => {
+                let inner = self.shade(p.inner, hit, view_dir, lights, visibility);
+                let n = p.shading_normal(hit.normal, view_dir);
+                let mut diffuse = Color::BLACK;
+                let mut specular = Color::BLACK;
+                for light in lights {
+                    let to_light = light.position() - hit.point;
+                    let l = to_light.normalize_or_zero();
+                    if n.dot(l) <= 0.0 || !visibility.is_visible(hit, n, light.position()) {
+                        continue;
+                    }
+                    let (d, s) = p.light_term(inner, light.color(), n, l, view_dir);
+                    diffuse = diffuse + d;
+                    specular = specular + s;
+                }
+                p.ambient + diffuse + specular
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::{Plane, Ray, Triangle};
+    use crate::light::PointLight;
+    use glam::{Vec2, Vec3};
+
+    struct AlwaysVisible(usize);
+    impl LightVisibility for AlwaysVisible {
+        fn is_visible(&mut self, _: &SurfaceHit, _: Vec3, _: Vec3) -> bool {
+            self.0 += 1;
+            true
+        }
+    }
+
+    fn surface(point: Vec3, normal: Vec3, uv: Vec2) -> SurfaceHit {
+        SurfaceHit {
+            point,
+            point_error: Vec3::ZERO,
+            normal,
+            uv,
+        }
+    }
+
+    #[test]
+    fn checkerboard_probes_of_the_spec() {
+        let mut t = ShaderTable::new();
+        let a = t.push(Shader::SingleColor(SingleColor {
+            color: Color::WHITE,
+        }));
+        let b = t.push(Shader::SingleColor(SingleColor {
+            color: Color::BLACK,
+        }));
+        let c = t.push(Shader::Checkerboard(Checkerboard {
+            even: a,
+            odd: b,
+            scale: 1.0,
+        }));
+        let plane = Plane::new(Vec3::new(0.0, 0.0, -1.0), Vec3::ZERO);
+        for (x, y, expect) in [
+            (0.5, 0.5, Color::WHITE),
+            (1.0, 1.0, Color::WHITE),
+            (7.0, 7.0, Color::WHITE),
+            (-42.0, 1.0, Color::BLACK),
+        ] {
+            let ray = Ray::new(Vec3::new(x, y, -10.0), Vec3::Z);
+            let tt = plane.intersect(&ray, 1e-5, f32::INFINITY).unwrap();
+            let (p, _) = plane.hit_point(&ray, tt);
+            let hit = surface(p, plane.normal(), plane.uv(p));
+            assert_eq!(
+                t.shade(c, &hit, ray.dir, &[], &mut AlwaysVisible(0)),
+                expect,
+                "probe ({x}, {y})"
+            );
+        }
+        assert_eq!(
+            t.needs(c),
+            Needs {
+                uv: true,
+                lights: false
+            }
+        );
+    }
+
+    fn phong_table(kd: f32, ks: f32, n: f32, inner: Color) -> (ShaderTable, ShaderId) {
+        let mut t = ShaderTable::new();
+        let i = t.push(Shader::SingleColor(SingleColor { color: inner }));
+        let p = t.push(Shader::Phong(Phong {
+            inner: i,
+            ambient: Color::BLACK,
+            diffuse: kd,
+            specular: ks,
+            shininess: n,
+            two_sided: false,
+        }));
+        (t, p)
+    }
+
+    fn shade_triangle(table: &ShaderTable, id: ShaderId, x: f32) -> Color {
+        // Triangle in z = 0 facing -z, white light at (0, 0, -10), ray from (x, 0, -10).
+        let tri = Triangle::new(
+            Vec3::new(-1000.0, -1000.0, 0.0),
+            Vec3::new(1000.0, -1000.0, 0.0),
+            Vec3::new(0.0, 1000.0, 0.0),
+        );
+        assert_eq!(tri.normal(), Vec3::NEG_Z);
+        let ray = Ray::new(Vec3::new(x, 0.0, -10.0), Vec3::Z);
+        let h = tri.intersect(&ray, 1e-5, f32::INFINITY).unwrap();
+        let (p, _) = tri.hit_point(h.bary);
+        let lights = [Light::Point(PointLight::new(
+            Vec3::new(0.0, 0.0, -10.0),
+            Color::WHITE,
+        ))];
+        table.shade(
+            id,
+            &surface(p, tri.normal(), h.bary),
+            ray.dir,
+            &lights,
+            &mut AlwaysVisible(0),
+        )
+    }
+
+    #[test]
+    fn phong_diffuse_values_of_the_spec() {
+        let magenta = Color::new(1.0, 0.0, 1.0);
+        let (t, p) = phong_table(1.0, 0.0, 1.0, magenta);
+        for (x, expect) in [(0.5, 0.998752), (10.0, 0.707103), (70.0, 0.141420)] {
+            let c = shade_triangle(&t, p, x);
+            assert!(
+                (c.r() - expect).abs() < 1e-5,
+                "x = {x}: {} vs {expect}",
+                c.r()
+            );
+            assert!((c.b() - expect).abs() < 1e-5);
+            assert_eq!(c.g(), 0.0);
+        }
+    }
+
+    #[test]
+    fn phong_specular_with_zero_shininess_is_white_whatever_the_inner_colour() {
+        for inner in [
+            Color::new(1.0, 0.0, 1.0),
+            Color::BLACK,
+            Color::new(0.2, 0.3, 0.4),
+        ] {
+            let (t, p) = phong_table(0.0, 1.0, 0.0, inner);
+            for x in [0.5, 10.0, 70.0] {
+                assert_eq!(shade_triangle(&t, p, x), Color::WHITE);
+            }
+        }
+    }
+
+    #[test]
+    fn phong_without_visible_light_is_only_ambient() {
+        struct Never;
+        impl LightVisibility for Never {
+            fn is_visible(&mut self, _: &SurfaceHit, _: Vec3, _: Vec3) -> bool {
+                false
+            }
+        }
+        let mut t = ShaderTable::new();
+        let i = t.push(Shader::SingleColor(SingleColor {
+            color: Color::WHITE,
+        }));
+        let ambient = Color::new(0.05, 0.05, 0.05);
+        let p = t.push(Shader::Phong(Phong {
+            inner: i,
+            ambient,
+            diffuse: 1.0,
+            specular: 1.0,
+            shininess: 1.0,
+            two_sided: false,
+        }));
+        let hit = surface(Vec3::ZERO, Vec3::NEG_Z, Vec2::ZERO);
+        let lights = [Light::Point(PointLight::new(
+            Vec3::new(0.0, 0.0, -10.0),
+            Color::WHITE,
+        ))];
+        assert_eq!(t.shade(p, &hit, Vec3::Z, &lights, &mut Never), ambient);
+        // The ambient colour is added as it is, not multiplied by the inner colour.
+        assert_eq!(t.shade(p, &hit, Vec3::Z, &[], &mut Never), ambient);
+    }
+
+    #[test]
+    fn lights_behind_the_surface_cast_no_shadow_ray() {
+        let (t, p) = phong_table(1.0, 1.0, 1.0, Color::WHITE);
+        let hit = surface(Vec3::ZERO, Vec3::NEG_Z, Vec2::ZERO);
+        let behind = [Light::Point(PointLight::new(
+            Vec3::new(0.0, 0.0, 10.0),
+            Color::WHITE,
+        ))];
+        let mut v = AlwaysVisible(0);
+        t.shade(p, &hit, Vec3::Z, &behind, &mut v);
+        assert_eq!(v.0, 0);
+        let single = ShaderId(0);
+        t.shade(single, &hit, Vec3::Z, &behind, &mut v);
+        assert_eq!(v.0, 0);
+        assert_eq!(t.needs(single), Needs::default());
+        assert_eq!(
+            t.needs(p),
+            Needs {
+                uv: false,
+                lights: true
+            }
+        );
+    }
+}
