@@ -186,3 +186,192 @@ impl Accel {
             })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::factory::obj;
+    use crate::geom::{Aabb, Mesh, Ray, Sphere, Triangle};
+    use crate::shade::ShaderId;
+    use glam::Vec3;
+    use std::path::Path;
+
+    fn bunny() -> Mesh {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bunny.obj");
+        let bytes = std::fs::read(&path).unwrap();
+        obj::parse(&path, &bytes, ShaderId(0), 25.0, Vec3::new(-3.0, 0.0, 0.0))
+            .unwrap()
+            .mesh
+    }
+
+    #[test]
+    fn bunny_bvh_has_the_figures_of_the_spec() {
+        let mesh = bunny();
+        assert_eq!(mesh.len(), 4968);
+        let boxes: Vec<Aabb> = mesh.triangles.iter().map(Triangle::bounds).collect();
+        let bvh = Bvh::build(&boxes, SplitMethod::Spec);
+        let root = bvh.nodes()[0];
+        let close = |a: Vec3, b: Vec3| a.abs_diff_eq(b, 1e-5);
+        assert!(
+            close(root.bounds.min, Vec3::new(-5.359510, 0.832747, -1.467866)),
+            "{}",
+            root.bounds.min
+        );
+        assert!(
+            close(root.bounds.max, Vec3::new(-1.480530, 4.674901, 1.541979)),
+            "{}",
+            root.bounds.max
+        );
+        assert_eq!(root.axis, 0, "the root splits on x");
+        // The split position: midpoint of box minimum and max-of-min point on x.
+        let max_of_min = boxes.iter().fold(Vec3::NEG_INFINITY, |m, b| m.max(b.min));
+        let split = (root.bounds.min.x + max_of_min.x) * 0.5;
+        assert!((split - -3.4223185).abs() < 1e-6, "split at {split}");
+        let first = &bvh.nodes()[1];
+        let second = &bvh.nodes()[root.offset as usize];
+        let subtree_items = |start: usize| {
+            let mut stack = vec![start];
+            let mut c = 0;
+            while let Some(i) = stack.pop() {
+                let n = bvh.nodes()[i];
+                if n.is_leaf() {
+                    c += n.count as usize;
+                } else {
+                    stack.push(i + 1);
+                    stack.push(n.offset as usize);
+                }
+            }
+            c
+        };
+        assert_eq!(subtree_items(1), 3148);
+        assert_eq!(subtree_items(root.offset as usize), 1820);
+        assert!(!first.is_leaf() && !second.is_leaf());
+        let s = bvh.stats();
+        assert_eq!((s.leaves, s.inner_nodes), (1715, 1714));
+        assert_eq!(s.depth, 16, "depth with the root at 0");
+        assert!(s.largest_leaf <= 4);
+        assert_eq!(s.items, 4968);
+    }
+
+    #[test]
+    fn every_node_has_two_children_or_at_most_four_items() {
+        let mesh = bunny();
+        let boxes: Vec<Aabb> = mesh.triangles.iter().map(Triangle::bounds).collect();
+        let bvh = Bvh::build(&boxes, SplitMethod::Spec);
+        for (i, n) in bvh.nodes().iter().enumerate() {
+            if n.is_leaf() {
+                assert!(n.count <= 4);
+            } else {
+                assert!(n.offset as usize > i + 1);
+                let (a, b) = (
+                    bvh.nodes()[i + 1].bounds,
+                    bvh.nodes()[n.offset as usize].bounds,
+                );
+                assert_eq!(
+                    a.union(b),
+                    n.bounds,
+                    "a node's box is the minimal box of its members"
+                );
+            }
+        }
+    }
+
+    /// A small deterministic generator (xorshift), so the test needs no seed handling.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+        fn vec(&mut self, lo: f32, hi: f32) -> Vec3 {
+            Vec3::new(self.next(), self.next(), self.next()) * (hi - lo) + Vec3::splat(lo)
+        }
+    }
+
+    fn brute_force(objects: &[Object], ray: &Ray) -> Option<f32> {
+        let mut best: Option<f32> = None;
+        let mut consider = |t: Option<f32>| {
+            if let Some(t) = t
+                && best.is_none_or(|b| t < b)
+            {
+                best = Some(t);
+            }
+        };
+        for o in objects {
+            match &o.shape {
+                Shape::Plane(p) => consider(p.intersect(ray, 1e-5, f32::INFINITY)),
+                Shape::Sphere(s) => consider(s.intersect(ray, 1e-5, f32::INFINITY)),
+                Shape::Triangle(t) => consider(t.intersect(ray, 1e-5, f32::INFINITY).map(|h| h.t)),
+                Shape::Mesh(m) => {
+                    for t in &m.triangles {
+                        consider(t.intersect(ray, 1e-5, f32::INFINITY).map(|h| h.t));
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn nearest_hit_agrees_with_brute_force_on_random_rays() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let mut objects = vec![Object {
+            shape: Shape::Mesh(bunny()),
+            shader: ShaderId(0),
+        }];
+        for _ in 0..40 {
+            let c = rng.vec(-6.0, 6.0);
+            objects.push(Object {
+                shape: Shape::Sphere(Sphere::new(c, 0.1 + rng.next())),
+                shader: ShaderId(0),
+            });
+        }
+        for _ in 0..40 {
+            let a = rng.vec(-6.0, 6.0);
+            objects.push(Object {
+                shape: Shape::Triangle(Triangle::new(
+                    a,
+                    a + rng.vec(-1.0, 1.0),
+                    a + rng.vec(-1.0, 1.0),
+                )),
+                shader: ShaderId(0),
+            });
+        }
+        objects.push(Object {
+            shape: Shape::Plane(crate::geom::Plane::new(Vec3::Y, Vec3::new(0.0, -7.0, 0.0))),
+            shader: ShaderId(0),
+        });
+        let reference = objects.clone();
+        let accel = Accel::build(&mut objects, SplitMethod::Spec);
+        let mut hits = 0;
+        for i in 0..5000 {
+            // Half the rays aim at the bunny, half anywhere.
+            let origin = rng.vec(-10.0, 10.0);
+            let target = if i % 2 == 0 {
+                rng.vec(-5.0, -1.5) + Vec3::new(0.0, 3.5, 0.0)
+            } else {
+                rng.vec(-8.0, 8.0)
+            };
+            let Some(dir) = (target - origin).try_normalize() else {
+                continue;
+            };
+            let ray = Ray::new(origin, dir);
+            let expect = brute_force(&reference, &ray);
+            let got = accel
+                .intersect(&objects, &ray, 1e-5, f32::INFINITY)
+                .map(|h| h.t);
+            assert_eq!(got, expect, "ray {i}: {ray:?}");
+            assert_eq!(
+                accel.occluded(&objects, &ray, 1e-5, f32::INFINITY),
+                expect.is_some()
+            );
+            hits += usize::from(expect.is_some());
+        }
+        assert!(
+            hits > 2000,
+            "the test rays must mostly hit something ({hits})"
+        );
+    }
+}

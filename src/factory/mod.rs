@@ -16,6 +16,7 @@ pub mod geom;
 pub mod light;
 pub mod obj;
 pub mod shader;
+pub mod spheres;
 
 use crate::error::ErrorKind;
 use std::fmt;

@@ -452,6 +452,25 @@ mod tests {
     }
 
     #[test]
+    fn shipped_models_have_the_documented_sizes() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+        for (file, vertices, triangles) in [
+            ("simple.obj", 3, 1),
+            ("pyramid.obj", 5, 6),
+            ("bunny.obj", 2503, 4968),
+        ] {
+            let path = dir.join(file);
+            let bytes = std::fs::read(&path).unwrap();
+            let m = parse(&path, &bytes, ShaderId(0), 1.0, Vec3::ZERO).unwrap();
+            assert_eq!(
+                (m.vertices, m.triangles, m.skipped_degenerate),
+                (vertices, triangles, 0),
+                "{file}"
+            );
+        }
+    }
+
+    #[test]
     fn exponents_and_runs_of_whitespace() {
         let m = parse_str(
             "v  -3.4101800e-003\t0 0\nv 1   0 0\nv 0 1 0\nf 1  2\t3\n",

@@ -171,6 +171,10 @@ pub fn build(def: &SceneDef, base_dir: &Path) -> Built {
     let mut imports = Vec::new();
     for (i, o) in def.objects.iter().enumerate() {
         let path = root.field("objects").index(i);
+        if let ObjectDef::Spheres { file, shaders } = o {
+            b.spheres(file, shaders, &path, &mut objects);
+            continue;
+        }
         let (object, import) = b.object(o, &path);
         if let Some(object) = object {
             objects.push((object, path));
@@ -439,12 +443,14 @@ impl Builder<'_> {
         match self.shader_arg(field, &item.field("shader")) {
             (Some(id), _) => Ok(id),
             (None, Some(problem)) => Err(Box::new(problem)),
-            (None, None) => Err(Box::new(Finding::error(
-                ErrorKind::InvalidArgument,
-                item.field("shader"),
-                format!("{kind} needs a shader, but `shader` is missing"),
-            )
-            .with_label("add `shader: \"name\"` here"))),
+            (None, None) => Err(Box::new(
+                Finding::error(
+                    ErrorKind::InvalidArgument,
+                    item.field("shader"),
+                    format!("{kind} needs a shader, but `shader` is missing"),
+                )
+                .with_label("add `shader: \"name\"` here"),
+            )),
         }
     }
 
@@ -470,6 +476,7 @@ impl Builder<'_> {
                 offset,
                 shader,
             } => return self.mesh(file, *scale, offset, shader, path),
+            ObjectDef::Spheres { .. } => unreachable!("sphere lists are built by `spheres`"),
         };
         let shader = self.object_shader(o.shader(), path, kind);
         match (shape, shader) {
@@ -559,6 +566,48 @@ impl Builder<'_> {
                 }
                 self.findings.push(f);
                 (None, resolved)
+            }
+        }
+    }
+
+    fn spheres(
+        &mut self,
+        file: &Maybe<String>,
+        shaders: &[ShaderRef],
+        path: &ScenePath,
+        out: &mut Vec<(Object, ScenePath)>,
+    ) {
+        let mut ids = Vec::with_capacity(shaders.len());
+        for (k, r) in shaders.iter().enumerate() {
+            match self.resolve(r, &path.field("shaders").index(k)) {
+                Resolved::Id(id) | Resolved::Invalid(id) => ids.push(id),
+                Resolved::Broken(f) => {
+                    self.findings.push(f);
+                    return;
+                }
+            }
+        }
+        let args = factory::spheres::SpheresArgs {
+            file: file.as_option().map(|f| self.base_dir.join(f)),
+            file_as_written: file.as_option().cloned(),
+            shaders: ids,
+        };
+        match factory::spheres::import(&args) {
+            Ok(spheres) => out.extend(spheres.into_iter().map(|(s, shader)| {
+                (
+                    Object {
+                        shape: Shape::Sphere(s),
+                        shader,
+                    },
+                    path.clone(),
+                )
+            })),
+            Err(e) => {
+                let mut f = Finding::from_factory(e, path);
+                if f.external.is_some() {
+                    f.notes.push(format!("imported by {path}"));
+                }
+                self.findings.push(f);
             }
         }
     }

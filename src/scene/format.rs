@@ -413,6 +413,15 @@ pub enum ObjectDef {
         #[serde(default)]
         shader: Maybe<ShaderRef>,
     },
+    /// Many spheres from a text file: one per line, `x y z radius index`, where `index`
+    /// (from 0) picks a shader from `shaders`. Lines starting with `#` are comments.
+    Spheres {
+        /// The text file, relative to the scene file's folder.
+        #[serde(default)]
+        file: Maybe<String>,
+        /// The shaders a line's index picks from.
+        shaders: Vec<ShaderRef>,
+    },
 }
 
 impl ObjectDef {
@@ -425,13 +434,15 @@ impl ObjectDef {
             ObjectDef::PlaneThrough { .. } => "PlaneThrough",
             ObjectDef::Triangle { .. } => "Triangle",
             ObjectDef::Mesh { .. } => "Mesh",
+            ObjectDef::Spheres { .. } => "Spheres",
         }
     }
 
-    /// The object's shader field.
+    /// The object's shader field (`Absent` for a sphere list, which has several).
     #[must_use]
     pub fn shader(&self) -> &Maybe<ShaderRef> {
         match self {
+            ObjectDef::Spheres { .. } => &Maybe::Absent,
             ObjectDef::Sphere { shader, .. }
             | ObjectDef::Plane { shader, .. }
             | ObjectDef::PlaneThrough { shader, .. }
@@ -451,7 +462,14 @@ pub const SCENE_FIELDS: &[&str] = &[
     "objects",
 ];
 /// Object variant names.
-pub const OBJECT_VARIANTS: &[&str] = &["Sphere", "Plane", "PlaneThrough", "Triangle", "Mesh"];
+pub const OBJECT_VARIANTS: &[&str] = &[
+    "Sphere",
+    "Plane",
+    "PlaneThrough",
+    "Triangle",
+    "Mesh",
+    "Spheres",
+];
 /// Shader variant names.
 pub const SHADER_VARIANTS: &[&str] = &["SingleColor", "Checkerboard", "Phong"];
 
