@@ -205,6 +205,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::excessive_precision)] // the spec's figures, as printed there
     fn bunny_bvh_has_the_figures_of_the_spec() {
         let mesh = bunny();
         assert_eq!(mesh.len(), 4968);
