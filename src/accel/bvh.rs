@@ -5,7 +5,8 @@
 //! object of the scene) is the caller's business: traversal calls back with each candidate
 //! item, so one traversal serves meshes and the top level alike without dynamic dispatch.
 
-use super::spec;
+use super::{sah, spec};
+use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
 
 /// How a BVH chooses its splits.
@@ -14,11 +15,26 @@ pub enum SplitMethod {
     /// The original assignment's rule (contracts.md, "The BVH of the original"): split at
     /// the midpoint between the box minimum and the max-of-min point, on the axis where
     /// they differ most; leaves of at most 4.
-    #[default]
     Spec,
+    /// A binned surface-area-heuristic build: the default, and several times faster to
+    /// trace on real meshes.
+    #[default]
+    Sah,
 }
 
-/// Leaves hold at most this many items, unless all items' minimum points coincide.
+impl SplitMethod {
+    /// The name used on the command line and in statistics.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            SplitMethod::Spec => "spec",
+            SplitMethod::Sah => "sah",
+        }
+    }
+}
+
+/// Leaves of the spec builder hold at most this many items, unless all items' minimum
+/// points coincide.
 pub const MAX_LEAF: usize = 4;
 
 /// Splitting stops below this depth (root = 0); deeper nodes become leaves. The original
@@ -87,7 +103,7 @@ pub struct Bvh {
 }
 
 /// The shape of a BVH, for `--stats` and tests.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct BvhStats {
     /// Inner nodes.
     pub inner_nodes: usize,
@@ -101,6 +117,11 @@ pub struct BvhStats {
     pub smallest_leaf: usize,
     /// Items in all leaves.
     pub items: usize,
+    /// Leaf sizes: `(items, leaves with that many)`, smallest first.
+    pub leaf_sizes: Vec<(usize, usize)>,
+    /// The tree's surface-area-heuristic cost, in units of one item test: the expected
+    /// number of node visits (cost 1 each) and item tests for a ray through the root box.
+    pub sah_cost: f64,
 }
 
 impl Bvh {
@@ -109,18 +130,12 @@ impl Bvh {
     pub fn build(bounds: &[Aabb], method: SplitMethod) -> Self {
         let (nodes, items) = match method {
             SplitMethod::Spec => spec::build(bounds),
+            SplitMethod::Sah => sah::build(bounds),
         };
         Self {
             nodes,
             items,
             method,
-        }
-    }
-
-    /// Replaces every item index `k` by `f(k)`.
-    pub(crate) fn map_items(&mut self, f: impl Fn(u32) -> u32) {
-        for item in &mut self.items {
-            *item = f(*item);
         }
     }
 
@@ -165,6 +180,15 @@ impl Bvh {
             return s;
         }
         s.smallest_leaf = usize::MAX;
+        let root_area = f64::from(self.nodes[0].bounds.surface_area());
+        let relative = |b: &Aabb| {
+            if root_area > 0.0 && root_area.is_finite() {
+                f64::from(b.surface_area()) / root_area
+            } else {
+                1.0
+            }
+        };
+        let mut sizes = std::collections::BTreeMap::new();
         let mut stack = vec![(0usize, 0usize)];
         while let Some((i, depth)) = stack.pop() {
             let n = &self.nodes[i];
@@ -174,12 +198,16 @@ impl Bvh {
                 s.items += n.count as usize;
                 s.largest_leaf = s.largest_leaf.max(n.count as usize);
                 s.smallest_leaf = s.smallest_leaf.min(n.count as usize);
+                *sizes.entry(n.count as usize).or_insert(0) += 1;
+                s.sah_cost += relative(&n.bounds) * f64::from(n.count);
             } else {
+                s.sah_cost += relative(&n.bounds) * f64::from(sah::TRAVERSAL_COST);
                 s.inner_nodes += 1;
                 stack.push((i + 1, depth + 1));
                 stack.push((n.offset as usize, depth + 1));
             }
         }
+        s.leaf_sizes = sizes.into_iter().collect();
         s
     }
 
@@ -188,7 +216,7 @@ impl Bvh {
     /// then becomes the new `t_max`, so boxes beyond the nearest hit are skipped. Returns
     /// the final `t_max`.
     #[inline]
-    pub fn intersect(
+    pub fn intersect<K: Kernel>(
         &self,
         q: &RayQuery,
         t_min: f32,
@@ -203,7 +231,7 @@ impl Bvh {
         let mut current = 0usize;
         loop {
             let node = &self.nodes[current];
-            if node.bounds.intersect(q, t_min, t_max).is_some() {
+            if K::aabb(&node.bounds, q, t_min, t_max) {
                 if node.is_leaf() {
                     let first = node.offset as usize;
                     for &item in &self.items[first..first + node.count as usize] {
@@ -235,7 +263,7 @@ impl Bvh {
     /// Whether any item is hit before `t_max`: `test(item)` says whether that item blocks
     /// the ray; traversal stops at the first that does (for shadow rays).
     #[inline]
-    pub fn any_hit(
+    pub fn any_hit<K: Kernel>(
         &self,
         q: &RayQuery,
         t_min: f32,
@@ -250,7 +278,7 @@ impl Bvh {
         let mut current = 0usize;
         loop {
             let node = &self.nodes[current];
-            if node.bounds.intersect(q, t_min, t_max).is_some() {
+            if K::aabb(&node.bounds, q, t_min, t_max) {
                 if node.is_leaf() {
                     let first = node.offset as usize;
                     for &item in &self.items[first..first + node.count as usize] {

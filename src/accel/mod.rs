@@ -2,35 +2,62 @@
 //!
 //! Two levels: every mesh gets a BVH over its own triangles, and a top-level BVH holds the
 //! bounded objects (spheres, triangles, meshes). Unbounded planes have no box to put in a
-//! tree, so they are kept aside and tested directly (pbrt-v4 does the same with infinite
-//! lights and ronray's original tested its plane outside the bunny's BVH too).
+//! tree, so they are kept aside and tested directly. Each tree is built as a binary BVH
+//! (the spec's rule or SAH) and traced as its four-wide collapse ([`bvh4`]). The top level
+//! keeps its own compact copy of each sphere and triangle in leaf order, so a leaf's items
+//! sit side by side in memory; mesh triangles are reordered in place into leaf order.
 
 pub mod bvh;
+pub mod bvh4;
+mod sah;
 mod spec;
 
 pub use bvh::{Bvh, BvhStats, SplitMethod};
+pub use bvh4::Bvh4;
 
-use crate::geom::{Intersection, Ray, RayQuery, Shape};
+use crate::geom::numerics::Kernel;
+use crate::geom::{Intersection, Plane, Ray, RayQuery, Shape, Sphere, Triangle};
 use crate::scene::Object;
 use glam::Vec2;
+
+/// A bounded primitive of the top level, with the index of its scene object.
+#[derive(Debug, Clone, Copy)]
+enum TopPrim {
+    Sphere(Sphere, u32),
+    Triangle(Triangle, u32),
+    Mesh(u32),
+}
 
 /// The scene's acceleration structure; the objects themselves stay in the scene.
 #[derive(Debug, Clone, Default)]
 pub struct Accel {
-    top: Bvh,
-    unbounded: Vec<u32>,
-    mesh_bvhs: Vec<Option<Bvh>>,
+    top: Bvh4,
+    prims: Vec<TopPrim>,
+    planes: Vec<(Plane, u32)>,
+    mesh_bvhs: Vec<Option<Bvh4>>,
+    stats: AccelStats,
+}
+
+/// Per-thread traversal stacks, reused from ray to ray.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    top: bvh4::Stack,
+    mesh: bvh4::Stack,
 }
 
 /// The shape of the acceleration structure, for `--stats`.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct AccelStats {
-    /// The top-level BVH over the bounded objects.
+    /// How the trees were built.
+    pub method: &'static str,
+    /// The top-level BVH over the bounded objects (binary, as built).
     pub top: BvhStats,
     /// Each mesh's BVH, in object order: (object index, stats).
     pub meshes: Vec<(usize, BvhStats)>,
     /// Objects kept outside the trees (planes).
     pub unbounded: usize,
+    /// Four-wide nodes traced, over all trees.
+    pub wide_nodes: usize,
 }
 
 impl Accel {
@@ -38,19 +65,30 @@ impl Accel {
     /// order, so leaves refer to contiguous runs of triangles.
     pub fn build(objects: &mut [Object], method: SplitMethod) -> Self {
         let mut bounded = Vec::new();
-        let mut unbounded = Vec::new();
+        let mut planes = Vec::new();
         let mut mesh_bvhs = vec![None; objects.len()];
+        let mut stats = AccelStats {
+            method: method.name(),
+            ..AccelStats::default()
+        };
         for (i, object) in objects.iter_mut().enumerate() {
-            if !object.shape.is_bounded() {
-                unbounded.push(i as u32);
-                continue;
-            }
-            if let Shape::Mesh(mesh) = &mut object.shape {
-                let boxes: Vec<_> = mesh.triangles.iter().map(|t| t.bounds()).collect();
-                let mut bvh = Bvh::build(&boxes, method);
-                let order = bvh.make_items_contiguous();
-                mesh.triangles = order.iter().map(|&k| mesh.triangles[k as usize]).collect();
-                mesh_bvhs[i] = Some(bvh);
+            match &mut object.shape {
+                Shape::Plane(p) => {
+                    planes.push((*p, i as u32));
+                    continue;
+                }
+                Shape::Mesh(mesh) => {
+                    let boxes: Vec<_> = mesh.triangles.iter().map(Triangle::bounds).collect();
+                    let mut bvh = Bvh::build(&boxes, method);
+                    drop(boxes);
+                    let order = bvh.make_items_contiguous();
+                    mesh.triangles = order.iter().map(|&k| mesh.triangles[k as usize]).collect();
+                    stats.meshes.push((i, bvh.stats()));
+                    let wide = Bvh4::from_binary(&bvh);
+                    stats.wide_nodes += wide.len();
+                    mesh_bvhs[i] = Some(wide);
+                }
+                Shape::Sphere(_) | Shape::Triangle(_) => {}
             }
             bounded.push(i as u32);
         }
@@ -58,131 +96,190 @@ impl Accel {
             .iter()
             .map(|&i| objects[i as usize].shape.bounds())
             .collect();
-        let mut top = Bvh::build(&boxes, method);
-        // The top level's items index `bounded`; make them object indices.
-        top.map_items(|k| bounded[k as usize]);
+        let mut bvh = Bvh::build(&boxes, method);
+        let order = bvh.make_items_contiguous();
+        stats.top = bvh.stats();
+        stats.unbounded = planes.len();
+        let top = Bvh4::from_binary(&bvh);
+        stats.wide_nodes += top.len();
+        let prims = order
+            .iter()
+            .map(|&k| {
+                let object = bounded[k as usize];
+                match &objects[object as usize].shape {
+                    Shape::Sphere(s) => TopPrim::Sphere(*s, object),
+                    Shape::Triangle(t) => TopPrim::Triangle(*t, object),
+                    Shape::Mesh(_) => TopPrim::Mesh(object),
+                    Shape::Plane(_) => unreachable!("planes are kept out of the tree"),
+                }
+            })
+            .collect();
         Self {
             top,
-            unbounded,
+            prims,
+            planes,
             mesh_bvhs,
+            stats,
         }
     }
 
-    /// Node counts, depths and leaf sizes of every tree.
+    /// Node counts, depths, leaf sizes and SAH costs of every tree.
     #[must_use]
     pub fn stats(&self) -> AccelStats {
-        AccelStats {
-            top: self.top.stats(),
-            meshes: self
-                .mesh_bvhs
-                .iter()
-                .enumerate()
-                .filter_map(|(i, b)| b.as_ref().map(|b| (i, b.stats())))
-                .collect(),
-            unbounded: self.unbounded.len(),
-        }
-    }
-
-    /// The BVH of the mesh that is object `object`, if it is a mesh.
-    #[must_use]
-    pub fn mesh_bvh(&self, object: usize) -> Option<&Bvh> {
-        self.mesh_bvhs.get(object).and_then(Option::as_ref)
+        self.stats.clone()
     }
 
     /// The nearest hit of `ray` in `[t_min, t_max]`, exactly as testing every object (and
     /// every triangle) would find it.
+    #[inline]
     #[must_use]
-    pub fn intersect(
+    pub fn intersect<K: Kernel>(
         &self,
         objects: &[Object],
         ray: &Ray,
         t_min: f32,
         t_max: f32,
+        scratch: &mut Scratch,
     ) -> Option<Intersection> {
         let mut best: Option<Intersection> = None;
         let mut t_max = t_max;
-        for &i in &self.unbounded {
-            if let Shape::Plane(p) = &objects[i as usize].shape
-                && let Some(t) = p.intersect(ray, t_min, t_max)
-            {
+        for (p, object) in &self.planes {
+            if let Some(t) = K::plane(p, ray, t_min, t_max) {
                 t_max = t;
                 best = Some(Intersection {
                     t,
-                    object: i,
+                    object: *object,
                     triangle: 0,
                     bary: Vec2::ZERO,
                 });
             }
         }
         let q = RayQuery::new(*ray);
-        self.top.intersect(&q, t_min, t_max, |i, t_max| {
-            let hit = match &objects[i as usize].shape {
-                Shape::Sphere(s) => s.intersect(ray, t_min, t_max).map(|t| Intersection {
-                    t,
-                    object: i,
-                    triangle: 0,
-                    bary: Vec2::ZERO,
-                }),
-                Shape::Triangle(tri) => tri.intersect(ray, t_min, t_max).map(|h| Intersection {
-                    t: h.t,
-                    object: i,
-                    triangle: 0,
-                    bary: h.bary,
-                }),
-                Shape::Mesh(mesh) => {
-                    let bvh = self.mesh_bvhs[i as usize]
-                        .as_ref()
-                        .expect("every mesh has a BVH");
-                    let mut found = None;
-                    bvh.intersect(&q, t_min, t_max, |k, t_max| {
-                        let h = mesh.triangles[k as usize].intersect(ray, t_min, t_max)?;
-                        found = Some(Intersection {
-                            t: h.t,
-                            object: i,
-                            triangle: k,
-                            bary: h.bary,
-                        });
-                        Some(h.t)
-                    });
-                    found
+        let Scratch { top, mesh } = scratch;
+        self.top
+            .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
+                let mut hit = None;
+                for prim in &self.prims[first as usize..(first + count) as usize] {
+                    let h = match *prim {
+                        TopPrim::Sphere(s, object) => {
+                            K::sphere(&s, ray, t_min, t_max).map(|t| Intersection {
+                                t,
+                                object,
+                                triangle: 0,
+                                bary: Vec2::ZERO,
+                            })
+                        }
+                        TopPrim::Triangle(tri, object) => {
+                            K::triangle(tri.a, tri.b, tri.c, ray, t_min, t_max).map(|h| {
+                                Intersection {
+                                    t: h.t,
+                                    object,
+                                    triangle: 0,
+                                    bary: h.bary,
+                                }
+                            })
+                        }
+                        TopPrim::Mesh(object) => {
+                            self.intersect_mesh::<K>(objects, object, &q, t_min, t_max, mesh)
+                        }
+                    };
+                    if let Some(h) = h {
+                        t_max = h.t;
+                        hit = Some(h);
+                    }
                 }
-                Shape::Plane(_) => None,
-            };
-            if let Some(h) = hit {
-                best = Some(h);
+                if hit.is_some() {
+                    best = hit;
+                }
+                hit.map(|h| h.t)
+            });
+        best
+    }
+
+    #[inline]
+    fn intersect_mesh<K: Kernel>(
+        &self,
+        objects: &[Object],
+        object: u32,
+        q: &RayQuery,
+        t_min: f32,
+        t_max: f32,
+        stack: &mut bvh4::Stack,
+    ) -> Option<Intersection> {
+        let Shape::Mesh(mesh) = &objects[object as usize].shape else {
+            return None;
+        };
+        let bvh = self.mesh_bvhs[object as usize].as_ref()?;
+        let triangles = &mesh.triangles;
+        let mut found = None;
+        bvh.intersect::<K>(q, stack, t_min, t_max, |first, count, mut t_max| {
+            let mut hit = None;
+            for k in first..first + count {
+                let t = &triangles[k as usize];
+                if let Some(h) = K::triangle(t.a, t.b, t.c, &q.ray, t_min, t_max) {
+                    t_max = h.t;
+                    hit = Some(Intersection {
+                        t: h.t,
+                        object,
+                        triangle: k,
+                        bary: h.bary,
+                    });
+                }
+            }
+            if hit.is_some() {
+                found = hit;
             }
             hit.map(|h| h.t)
         });
-        best
+        found
     }
 
     /// Whether anything is hit in `[t_min, t_max]` (shadow rays): stops at the first
     /// blocker found.
+    #[inline]
     #[must_use]
-    pub fn occluded(&self, objects: &[Object], ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        for &i in &self.unbounded {
-            if let Shape::Plane(p) = &objects[i as usize].shape
-                && p.intersect(ray, t_min, t_max).is_some()
-            {
-                return true;
-            }
+    pub fn occluded<K: Kernel>(
+        &self,
+        objects: &[Object],
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        scratch: &mut Scratch,
+    ) -> bool {
+        if self
+            .planes
+            .iter()
+            .any(|(p, _)| K::plane(p, ray, t_min, t_max).is_some())
+        {
+            return true;
         }
         let q = RayQuery::new(*ray);
+        let Scratch { top, mesh } = scratch;
         self.top
-            .any_hit(&q, t_min, t_max, |i| match &objects[i as usize].shape {
-                Shape::Sphere(s) => s.intersect(ray, t_min, t_max).is_some(),
-                Shape::Triangle(tri) => tri.intersect(ray, t_min, t_max).is_some(),
-                Shape::Mesh(mesh) => {
-                    let bvh = self.mesh_bvhs[i as usize]
-                        .as_ref()
-                        .expect("every mesh has a BVH");
-                    bvh.any_hit(&q, t_min, t_max, |k| {
-                        mesh.triangles[k as usize]
-                            .intersect(ray, t_min, t_max)
-                            .is_some()
+            .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
+                self.prims[first as usize..(first + count) as usize]
+                    .iter()
+                    .any(|prim| match *prim {
+                        TopPrim::Sphere(s, _) => K::sphere(&s, ray, t_min, t_max).is_some(),
+                        TopPrim::Triangle(t, _) => {
+                            K::triangle(t.a, t.b, t.c, ray, t_min, t_max).is_some()
+                        }
+                        TopPrim::Mesh(object) => {
+                            let (Shape::Mesh(m), Some(bvh)) = (
+                                &objects[object as usize].shape,
+                                self.mesh_bvhs[object as usize].as_ref(),
+                            ) else {
+                                return false;
+                            };
+                            bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
+                                m.triangles[first as usize..(first + count) as usize]
+                                    .iter()
+                                    .any(|t| {
+                                        K::triangle(t.a, t.b, t.c, ray, t_min, t_max).is_some()
+                                    })
+                            })
+                        }
                     })
-                }
-                Shape::Plane(_) => false,
             })
     }
 }
@@ -191,6 +288,7 @@ impl Accel {
 mod tests {
     use super::*;
     use crate::factory::obj;
+    use crate::geom::numerics::Robust;
     use crate::geom::{Aabb, Mesh, Ray, Sphere, Triangle};
     use crate::shade::ShaderId;
     use glam::Vec3;
@@ -345,8 +443,21 @@ mod tests {
             shader: ShaderId(0),
         });
         let reference = objects.clone();
-        let accel = Accel::build(&mut objects, SplitMethod::Spec);
+        for method in [SplitMethod::Spec, SplitMethod::Sah] {
+            let mut objects = objects.clone();
+            let accel = Accel::build(&mut objects, method);
+            check_against_brute_force(&accel, &objects, &reference, &mut rng);
+        }
+    }
+
+    fn check_against_brute_force(
+        accel: &Accel,
+        objects: &[Object],
+        reference: &[Object],
+        rng: &mut Rng,
+    ) {
         let mut hits = 0;
+        let mut scratch = Scratch::default();
         for i in 0..5000 {
             // Half the rays aim at the bunny, half anywhere.
             let origin = rng.vec(-10.0, 10.0);
@@ -359,13 +470,13 @@ mod tests {
                 continue;
             };
             let ray = Ray::new(origin, dir);
-            let expect = brute_force(&reference, &ray);
+            let expect = brute_force(reference, &ray);
             let got = accel
-                .intersect(&objects, &ray, 1e-5, f32::INFINITY)
+                .intersect::<Robust>(objects, &ray, 1e-5, f32::INFINITY, &mut scratch)
                 .map(|h| h.t);
             assert_eq!(got, expect, "ray {i}: {ray:?}");
             assert_eq!(
-                accel.occluded(&objects, &ray, 1e-5, f32::INFINITY),
+                accel.occluded::<Robust>(objects, &ray, 1e-5, f32::INFINITY, &mut scratch),
                 expect.is_some()
             );
             hits += usize::from(expect.is_some());

@@ -33,6 +33,16 @@ pub enum Command {
     Validate(ValidateArgs),
     /// Print the JSON Schema of the scene format.
     Schema(SchemaArgs),
+    /// Compare two images: print how they differ, and check limits.
+    ///
+    /// Prints the mean absolute difference, the RMSE, the PSNR, the largest channel
+    /// difference (and where it is) and the pixels off by more than --threshold, all in
+    /// 8-bit units. The metrics are symmetric; the difference image is drawn over A.
+    ///
+    /// Exit code 0 when the images are within every limit given (always, when none is
+    /// given), 1 when they break a limit or differ in size, 2 on a usage error or when a
+    /// file cannot be read or written.
+    Compare(CompareArgs),
 }
 
 /// `ronray render`.
@@ -63,6 +73,43 @@ pub struct RenderArgs {
     /// How diagnostics are coloured.
     #[arg(long, value_enum, default_value_t = When::Auto, value_name = "WHEN")]
     pub color: When,
+    /// How the BVHs are built.
+    ///
+    /// `sah` (the default) uses the surface area heuristic; `spec` is the original
+    /// assignment's midpoint rule. Both give the same image.
+    #[arg(long, value_enum, default_value_t = Bvh::Sah, value_name = "BUILDER")]
+    pub bvh: Bvh,
+    /// Numerical methods, for measuring what robustness costs.
+    ///
+    /// `robust` (the default) uses every fix; `naive` none; `naive-triangles`,
+    /// `naive-spheres`, `naive-offsets` and `naive-boxes` switch one fix off (README,
+    /// "Numerical robustness"). Only `robust` is meant for real renders.
+    #[arg(long, default_value = "robust", value_name = "METHODS", value_parser = parse_numerics)]
+    pub numerics: crate::geom::numerics::Numerics,
+    /// Print a `RESULT {json}` line with setup and render times and ray counts, for the
+    /// peer benchmark harness (`../shared/bench/run_peers.sh --extra`).
+    #[arg(long)]
+    pub result_line: bool,
+}
+
+/// BVH builders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Bvh {
+    /// Surface area heuristic (binned).
+    Sah,
+    /// The original assignment's split rule.
+    Spec,
+}
+
+fn parse_numerics(s: &str) -> Result<crate::geom::numerics::Numerics, String> {
+    use crate::geom::numerics::Numerics;
+    Numerics::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Numerics::SUPPORTED.iter().map(|(n, _)| *n).collect();
+        format!(
+            "unknown numerics `{s}`; expected one of {}",
+            names.join(", ")
+        )
+    })
 }
 
 /// `ronray validate`.
@@ -89,6 +136,69 @@ pub struct SchemaArgs {
     /// Write the schema to FILE instead of standard output.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+}
+
+/// `ronray compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// The image to check (for example a fresh render).
+    #[arg(value_name = "A.png")]
+    pub a: PathBuf,
+    /// The image to compare it with (for example a golden image).
+    #[arg(value_name = "B.png")]
+    pub b: PathBuf,
+    /// A pixel is "over" when some channel differs by more than T (0..255).
+    #[arg(long, value_name = "T", default_value_t = crate::render::compare::DEFAULT_THRESHOLD)]
+    pub threshold: u8,
+    /// Fail when the mean absolute difference per channel is above X (0..255).
+    #[arg(long, value_name = "X", value_parser = non_negative, allow_negative_numbers = true)]
+    pub max_mean: Option<f64>,
+    /// Fail when the root mean square difference is above X (0..255).
+    #[arg(long, value_name = "X", value_parser = non_negative, allow_negative_numbers = true)]
+    pub max_rmse: Option<f64>,
+    /// Fail when the PSNR is below DB decibels.
+    #[arg(long, value_name = "DB", value_parser = non_negative, allow_negative_numbers = true)]
+    pub min_psnr: Option<f64>,
+    /// Fail when any channel of any pixel differs by more than N (0..255).
+    #[arg(long, value_name = "N")]
+    pub max_diff: Option<u8>,
+    /// Fail when more than N pixels are over the threshold.
+    #[arg(long, value_name = "N")]
+    pub max_pixels_over: Option<u64>,
+    /// Fail when more than P percent of the pixels are over the threshold.
+    #[arg(long, value_name = "P", value_parser = percent, allow_negative_numbers = true)]
+    pub max_percent_over: Option<f64>,
+    /// Leave out the pixels that are white in MASK.png (red channel above 127).
+    ///
+    /// The mask must have the images' size. Left-out pixels count in no metric and are
+    /// drawn darker in the difference image.
+    #[arg(long, value_name = "MASK.png")]
+    pub mask: Option<PathBuf>,
+    /// Write a difference image to OUT.png.
+    ///
+    /// Unchanged pixels are a dimmed grey copy of A; pixels off by at most the threshold
+    /// are blue, brighter the larger the difference; pixels over it are red, turning yellow
+    /// towards a difference of 255. When only a few pixels are over, each is circled in
+    /// magenta.
+    #[arg(long, value_name = "OUT.png")]
+    pub diff: Option<PathBuf>,
+    /// Print the metrics and the broken limits as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+        _ => Err(format!("expected a number >= 0, found `{s}`")),
+    }
+}
+
+fn percent(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if (0.0..=100.0).contains(&x) => Ok(x),
+        _ => Err(format!("expected a percentage from 0 to 100, found `{s}`")),
+    }
 }
 
 /// Whether to do something.
@@ -144,6 +254,33 @@ mod tests {
     }
 
     #[test]
+    fn render_takes_a_builder_and_numerics() {
+        use crate::geom::numerics::Numerics;
+        let a = parse(&[
+            "render",
+            "a.ron",
+            "-o",
+            "a.png",
+            "--bvh",
+            "spec",
+            "--numerics",
+            "naive-boxes",
+        ])
+        .unwrap();
+        let Command::Render(r) = a.command else {
+            panic!("not render")
+        };
+        assert_eq!(r.bvh, Bvh::Spec);
+        assert_eq!(r.numerics, Numerics::from_name("naive-boxes").unwrap());
+        let a = parse(&["render", "a.ron", "-o", "a.png"]).unwrap();
+        let Command::Render(r) = a.command else {
+            panic!("not render")
+        };
+        assert_eq!((r.bvh, r.numerics), (Bvh::Sah, Numerics::ROBUST));
+        assert!(parse(&["render", "a.ron", "-o", "a.png", "--numerics", "fast"]).is_err());
+    }
+
+    #[test]
     fn render_needs_an_output_and_positive_threads() {
         assert!(parse(&["render", "scenes/demo.ron"]).is_err());
         assert!(parse(&["render", "a.ron", "-o", "a.png", "--threads", "0"]).is_err());
@@ -168,6 +305,60 @@ mod tests {
             a.command,
             Command::Schema(SchemaArgs { output: None })
         ));
+    }
+
+    #[test]
+    fn compare_takes_two_images_limits_a_mask_and_a_diff() {
+        let a = parse(&[
+            "compare",
+            "a.png",
+            "b.png",
+            "--max-mean",
+            "0.05",
+            "--max-pixels-over",
+            "0",
+            "--max-percent-over",
+            "0.5",
+            "--threshold",
+            "8",
+            "--mask",
+            "m.png",
+            "--diff",
+            "d.png",
+        ])
+        .unwrap();
+        let Command::Compare(c) = a.command else {
+            panic!("not compare")
+        };
+        assert_eq!((c.a, c.b), ("a.png".into(), "b.png".into()));
+        assert_eq!(c.max_mean, Some(0.05));
+        assert_eq!(c.max_pixels_over, Some(0));
+        assert_eq!(c.max_percent_over, Some(0.5));
+        assert_eq!(c.threshold, 8);
+        assert_eq!(c.mask, Some(PathBuf::from("m.png")));
+        assert_eq!(c.diff, Some(PathBuf::from("d.png")));
+        assert!(!c.json);
+        let Command::Compare(d) = parse(&["compare", "a.png", "b.png"]).unwrap().command else {
+            panic!("not compare")
+        };
+        assert_eq!((d.threshold, d.max_mean, d.max_diff), (16, None, None));
+    }
+
+    #[test]
+    fn compare_refuses_bad_limits() {
+        assert!(parse(&["compare", "a.png"]).is_err());
+        for bad in [
+            ["--max-mean", "-1"],
+            ["--max-mean", "nan"],
+            ["--max-rmse", "inf"],
+            ["--max-percent-over", "101"],
+            ["--threshold", "256"],
+            ["--max-diff", "-3"],
+            ["--max-pixels-over", "1.5"],
+        ] {
+            let args = ["compare", "a.png", "b.png", bad[0], bad[1]];
+            assert!(parse(&args).is_err(), "{bad:?} accepted");
+        }
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! `ronray render`: load, build, trace, write; and say what it cost.
 
 use super::Outcome;
-use super::args::{RenderArgs, When};
+use super::args::{Bvh, RenderArgs, When};
 use super::report::{eprint_diagnostics, eprint_error};
 use crate::accel::{Accel, AccelStats, SplitMethod};
 use crate::error::ErrorKind;
@@ -28,6 +28,8 @@ pub struct RenderStats {
     pub threads: usize,
     /// Rays by kind.
     pub rays: RayCounts,
+    /// The numerical methods used.
+    pub numerics: &'static str,
     /// The acceleration structure.
     pub bvh: AccelStats,
     /// Seconds per phase.
@@ -65,7 +67,11 @@ pub fn run(args: &RenderArgs) -> Outcome {
     let load_s = start.elapsed().as_secs_f64();
 
     let t = Instant::now();
-    let accel = Accel::build(&mut scene.objects, SplitMethod::Spec);
+    let method = match args.bvh {
+        Bvh::Sah => SplitMethod::Sah,
+        Bvh::Spec => SplitMethod::Spec,
+    };
+    let accel = Accel::build(&mut scene.objects, method);
     let build_s = t.elapsed().as_secs_f64();
 
     let threads = args.threads.map(usize::from);
@@ -75,7 +81,12 @@ pub fn run(args: &RenderArgs) -> Outcome {
         When::Auto => std::io::stderr().is_terminal(),
     };
     let t = Instant::now();
-    let rendered = match render(&scene, &accel, &RenderOptions { threads, progress }) {
+    let options = RenderOptions {
+        threads,
+        progress,
+        numerics: args.numerics,
+    };
+    let rendered = match render(&scene, &accel, &options) {
         Ok(r) => r,
         Err(e) => {
             eprint_error(&e.to_string());
@@ -99,6 +110,7 @@ pub fn run(args: &RenderArgs) -> Outcome {
         samples: scene.image.samples,
         threads: threads.unwrap_or_else(rayon::current_num_threads),
         rays: rendered.counts,
+        numerics: args.numerics.name().unwrap_or("robust"),
         bvh: accel.stats(),
         time: PhaseTimes {
             load_s,
@@ -111,6 +123,18 @@ pub fn run(args: &RenderArgs) -> Outcome {
     if args.stats {
         print_stats(&stats);
     }
+    if args.result_line {
+        // The peer benchmark harness reads this line (../shared/bench/README.md).
+        let result = serde_json::json!({
+            "load_s": stats.time.load_s,
+            "build_s": stats.time.build_s,
+            "render_s": stats.time.render_s,
+            "n_primary": stats.rays.primary,
+            "hits": stats.rays.primary_hits,
+            "n_shadow": stats.rays.shadow,
+        });
+        println!("RESULT {result}");
+    }
     if let Some(path) = &args.stats_json {
         let mut json = serde_json::to_string_pretty(&stats).expect("stats serialise");
         json.push('\n');
@@ -122,10 +146,19 @@ pub fn run(args: &RenderArgs) -> Outcome {
     Outcome::Success
 }
 
+fn leaf_spread(b: &crate::accel::BvhStats) -> String {
+    let sizes: Vec<String> = b
+        .leaf_sizes
+        .iter()
+        .map(|(size, n)| format!("{size}:{n}"))
+        .collect();
+    sizes.join(" ")
+}
+
 fn print_stats(s: &RenderStats) {
     println!(
-        "scene   {} -> {} ({} x {}, {} x {} samples, {} threads)",
-        s.scene, s.output, s.width, s.height, s.samples, s.samples, s.threads
+        "scene   {} -> {} ({} x {}, {} x {} samples, {} threads, {} numerics)",
+        s.scene, s.output, s.width, s.height, s.samples, s.samples, s.threads, s.numerics
     );
     let r = &s.rays;
     println!(
@@ -137,19 +170,30 @@ fn print_stats(s: &RenderStats) {
         r.primary + r.shadow
     );
     let b = &s.bvh;
-    println!(
-        "bvh     top level: {} inner nodes, {} leaves, depth {}, largest leaf {}; {} unbounded (planes)",
-        b.top.inner_nodes, b.top.leaves, b.top.depth, b.top.largest_leaf, b.unbounded
-    );
-    for (object, m) in &b.meshes {
+    let tree = |name: &str, t: &crate::accel::BvhStats| {
         println!(
-            "        objects[{object}] mesh: {} triangles, {} inner nodes, {} leaves, depth {}, largest leaf {}",
-            m.items, m.inner_nodes, m.leaves, m.depth, m.largest_leaf
+            "{name}: {} items, {} inner nodes, {} leaves, depth {}, largest leaf {}, SAH cost {:.1}",
+            t.items, t.inner_nodes, t.leaves, t.depth, t.largest_leaf, t.sah_cost
         );
+        println!("        leaf sizes (items:leaves) {}", leaf_spread(t));
+    };
+    println!(
+        "bvh     {} builder; {} unbounded objects (planes) kept outside the trees",
+        b.method, b.unbounded
+    );
+    tree("        top level", &b.top);
+    for (object, m) in &b.meshes {
+        tree(&format!("        objects[{object}] mesh"), m);
     }
     let t = &s.time;
     println!(
         "time    load {:.3} s, build {:.3} s, render {:.3} s, write {:.3} s, total {:.3} s",
         t.load_s, t.build_s, t.render_s, t.write_s, s.total_s
+    );
+    let secs = t.render_s.max(1e-9);
+    println!(
+        "speed   {:.2} Mrays/s ({:.2} M primary/s)",
+        (r.primary + r.shadow) as f64 / secs / 1e6,
+        r.primary as f64 / secs / 1e6
     );
 }

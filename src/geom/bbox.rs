@@ -16,6 +16,13 @@ pub struct Aabb {
     pub max: Vec3,
 }
 
+impl Default for Aabb {
+    /// The empty box.
+    fn default() -> Self {
+        Aabb::EMPTY
+    }
+}
+
 impl Aabb {
     /// The box that contains nothing.
     pub const EMPTY: Aabb = Aabb {
@@ -130,6 +137,37 @@ impl Aabb {
         }
         (t0 <= t1).then_some((t0, t1))
     }
+    /// The plain slab test (Williams et al.), kept to measure what [`Self::intersect`]
+    /// buys: the interval starts from the x slab, so a `0 * inf = NaN` there poisons it
+    /// and the box is missed, and the far distance is not rounded up.
+    #[inline]
+    #[must_use]
+    pub fn intersect_naive(&self, q: &RayQuery, t_min: f32, t_max: f32) -> Option<(f32, f32)> {
+        let pick = |axis: usize| {
+            let (lo, hi) = if q.dir_is_neg[axis] {
+                (self.max[axis], self.min[axis])
+            } else {
+                (self.min[axis], self.max[axis])
+            };
+            let o = q.ray.origin[axis];
+            ((lo - o) * q.inv_dir[axis], (hi - o) * q.inv_dir[axis])
+        };
+        let (mut t0, mut t1) = pick(0);
+        for axis in 1..3 {
+            let (near, far) = pick(axis);
+            if t0 > far || near > t1 {
+                return None;
+            }
+            if near > t0 {
+                t0 = near;
+            }
+            if far < t1 {
+                t1 = far;
+            }
+        }
+        // NaN compares false here: a NaN interval is a miss.
+        (t0 < t_max && t1 > t_min).then_some((t0.max(t_min), t1.min(t_max)))
+    }
 }
 
 #[cfg(test)]
@@ -175,6 +213,19 @@ mod tests {
             assert!(t0.is_finite() && t1.is_finite());
             assert!((t0 - 1.0).abs() < 1e-6 && (t1 - 2.0).abs() < 1e-5);
         }
+    }
+
+    #[test]
+    fn naive_slab_misses_where_the_safe_one_hits() {
+        // Origin on the plane x = 0 (the box's min face), direction x = +0: 0 * inf = NaN.
+        let q = RayQuery::new(Ray::new(Vec3::new(0.0, 0.5, -1.0), Vec3::Z));
+        assert!(unit_box().intersect(&q, 0.0, f32::INFINITY).is_some());
+        assert!(unit_box().intersect_naive(&q, 0.0, f32::INFINITY).is_none());
+        // Away from the faces both agree.
+        let q = RayQuery::new(Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z));
+        assert!(unit_box().intersect_naive(&q, 0.0, f32::INFINITY).is_some());
+        let q = RayQuery::new(Ray::new(Vec3::new(1.5, 0.5, -1.0), Vec3::Z));
+        assert!(unit_box().intersect_naive(&q, 0.0, f32::INFINITY).is_none());
     }
 
     #[test]

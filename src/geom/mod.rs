@@ -8,6 +8,7 @@
 pub mod bbox;
 pub mod hit;
 pub mod mesh;
+pub mod numerics;
 pub mod plane;
 pub mod ray;
 pub mod robust;

@@ -17,7 +17,8 @@ pub use sampler::SamplePattern;
 pub use stats::{PhaseTimes, RayCounts};
 pub use tracer::Tracer;
 
-use crate::accel::Accel;
+use crate::accel::{Accel, Scratch};
+use crate::geom::numerics::{Kernel, Numerics};
 use crate::scene::Scene;
 use rayon::prelude::*;
 
@@ -44,6 +45,8 @@ pub struct RenderOptions {
     pub threads: Option<usize>,
     /// Show a progress bar on standard error.
     pub progress: bool,
+    /// The numerical methods (robust by default; the naive ones exist to be measured).
+    pub numerics: Numerics,
 }
 
 /// A finished render.
@@ -64,6 +67,14 @@ pub fn render(
     accel: &Accel,
     options: &RenderOptions,
 ) -> Result<Rendered, RenderError> {
+    crate::with_kernel!(options.numerics, K => render_with::<K>(scene, accel, options))
+}
+
+fn render_with<K: Kernel>(
+    scene: &Scene,
+    accel: &Accel,
+    options: &RenderOptions,
+) -> Result<Rendered, RenderError> {
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = options.threads {
         builder = builder.num_threads(n);
@@ -74,7 +85,7 @@ pub fn render(
     })?;
     let (width, height) = (scene.image.width, scene.image.height);
     let transfer = scene.image.transfer;
-    let tracer = Tracer::new(scene, accel);
+    let tracer = Tracer::<K>::new(scene, accel);
     let progress = options.progress.then(|| {
         let bar = indicatif::ProgressBar::new(u64::from(height));
         bar.set_style(
@@ -94,8 +105,9 @@ pub fn render(
             .enumerate()
             .map(|(py, row)| {
                 let mut counts = RayCounts::default();
+                let mut scratch = Scratch::default();
                 for (px, out) in row.chunks_exact_mut(3).enumerate() {
-                    let c = tracer.pixel(px as u32, py as u32, &mut counts);
+                    let c = tracer.pixel(px as u32, py as u32, &mut counts, &mut scratch);
                     out.copy_from_slice(&transfer.encode_rgb(c));
                 }
                 if let Some(bar) = &progress {

@@ -7,25 +7,27 @@
 
 use super::sampler::Sampler;
 use super::stats::RayCounts;
-use crate::accel::Accel;
+use crate::accel::{Accel, Scratch};
+use crate::geom::numerics::Kernel;
 use crate::geom::robust::{EPS, offset_ray_origin};
 use crate::geom::{Intersection, Ray, Shape, SurfaceHit};
 use crate::scene::Scene;
 use crate::shade::{Color, LightVisibility};
 use glam::{Vec2, Vec3};
 
-/// Traces rays through a built scene.
+/// Traces rays through a built scene, with the numerical methods of kernel `K`.
 #[derive(Debug)]
-pub struct Tracer<'a> {
+pub struct Tracer<'a, K: Kernel> {
     scene: &'a Scene,
     accel: &'a Accel,
     sampler: Sampler,
+    kernel: std::marker::PhantomData<K>,
 }
 
 /// Camera rays count hits from this distance on (contracts.md: t >= EPS).
 pub const T_MIN_PRIMARY: f32 = EPS;
 
-impl<'a> Tracer<'a> {
+impl<'a, K: Kernel> Tracer<'a, K> {
     /// A tracer for `scene` with its acceleration structure.
     #[must_use]
     pub fn new(scene: &'a Scene, accel: &'a Accel) -> Self {
@@ -34,28 +36,29 @@ impl<'a> Tracer<'a> {
             scene,
             accel,
             sampler: Sampler::new(img.width, img.height, img.samples, img.pattern),
+            kernel: std::marker::PhantomData,
         }
     }
 
     /// The mean colour of pixel `(px, py)` over its samples (not yet quantised).
     #[inline]
-    pub fn pixel(&self, px: u32, py: u32, counts: &mut RayCounts) -> Vec3 {
+    pub fn pixel(&self, px: u32, py: u32, counts: &mut RayCounts, scratch: &mut Scratch) -> Vec3 {
         let mut sum = Vec3::ZERO;
         for (x, y) in self.sampler.points(px, py) {
             let ray = self.scene.camera.ray(x, y);
-            sum += self.trace(&ray, counts).to_vec();
+            sum += self.trace(&ray, counts, scratch).to_vec();
         }
         sum / self.sampler.per_pixel() as f32
     }
 
     /// The colour seen along a camera ray.
     #[inline]
-    pub fn trace(&self, ray: &Ray, counts: &mut RayCounts) -> Color {
+    pub fn trace(&self, ray: &Ray, counts: &mut RayCounts, scratch: &mut Scratch) -> Color {
         counts.primary += 1;
         let objects = &self.scene.objects;
-        let Some(isect) = self
-            .accel
-            .intersect(objects, ray, T_MIN_PRIMARY, f32::INFINITY)
+        let Some(isect) =
+            self.accel
+                .intersect::<K>(objects, ray, T_MIN_PRIMARY, f32::INFINITY, scratch)
         else {
             return self.scene.background;
         };
@@ -63,9 +66,12 @@ impl<'a> Tracer<'a> {
         let object = &objects[isect.object as usize];
         let needs = self.scene.shaders.needs(object.shader);
         let hit = surface(&object.shape, &isect, ray, needs.uv);
+        let on_triangle = matches!(object.shape, Shape::Triangle(_) | Shape::Mesh(_));
         let mut shadows = ShadowRays {
             tracer: self,
             counts,
+            scratch,
+            on_triangle,
         };
         self.scene.shaders.shade(
             object.shader,
@@ -119,35 +125,43 @@ fn triangle_surface(t: &crate::geom::Triangle, isect: &Intersection) -> SurfaceH
 }
 
 /// Casts shadow rays for the shaders, counting them.
-struct ShadowRays<'t, 'a> {
-    tracer: &'t Tracer<'a>,
+struct ShadowRays<'t, 'a, K: Kernel> {
+    tracer: &'t Tracer<'a, K>,
     counts: &'t mut RayCounts,
+    scratch: &'t mut Scratch,
+    on_triangle: bool,
 }
 
-impl LightVisibility for ShadowRays<'_, '_> {
+/// The original's shadow-ray offset: triangle hit points moved 1e-4 along the normal.
+pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
+
+impl<K: Kernel> LightVisibility for ShadowRays<'_, '_, K> {
     #[inline]
     fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool {
         self.counts.shadow += 1;
-        let origin = offset_ray_origin(
-            hit.point,
-            hit.point_error,
-            normal,
-            light_position - hit.point,
-        );
+        let (origin, t_min) = if K::NUMERICS.error_bound_offsets {
+            // From an origin pushed past the hit point's error bound no re-hit of the
+            // source surface is possible at t > 0, so any positive distance counts.
+            let w = light_position - hit.point;
+            let origin = offset_ray_origin(hit.point, hit.point_error, normal, w);
+            (origin, f32::MIN_POSITIVE)
+        } else if self.on_triangle {
+            // The original: the normal as the triangle defines it, not flipped to the light.
+            (hit.point + hit.normal * NAIVE_TRIANGLE_OFFSET, EPS)
+        } else {
+            (hit.point, EPS)
+        };
         let to_light = light_position - origin;
         let distance = to_light.length();
         if distance.is_nan() || distance <= 0.0 {
             return true;
         }
         let ray = Ray::new(origin, to_light / distance);
-        // From an offset origin no re-hit of the source surface is possible at t > 0, so
-        // any positive distance counts; up to the light itself.
-        let blocked = self.tracer.accel.occluded(
-            &self.tracer.scene.objects,
-            &ray,
-            f32::MIN_POSITIVE,
-            distance,
-        );
+        let objects = &self.tracer.scene.objects;
+        let blocked = self
+            .tracer
+            .accel
+            .occluded::<K>(objects, &ray, t_min, distance, self.scratch);
         if blocked {
             self.counts.shadow_blocked += 1;
         }

@@ -1,0 +1,455 @@
+//! A four-wide BVH for traversal: the binary tree of a builder collapsed so that every
+//! node holds the boxes of up to four children side by side, tested in one go with 4-lane
+//! SIMD (the `wide` crate; no `unsafe` here). Embree's BVH4 is the model.
+//!
+//! The binary tree stays the tree of record (its shape is what `--stats` and the spec's
+//! tests describe); this one is derived from it and visits the same leaves, so a ray finds
+//! exactly the same nearest hit through either.
+
+use super::bvh::{Bvh, MAX_DEPTH};
+use crate::geom::numerics::Kernel;
+use crate::geom::robust::gamma;
+use crate::geom::{Aabb, RayQuery};
+use wide::f32x4;
+
+/// Four child boxes (lane `i` is child `i`) and what each child is.
+#[derive(Debug, Clone, Copy)]
+#[repr(C)]
+pub struct Node4 {
+    /// Minimum corners: x, y and z of the four children.
+    min: [f32x4; 3],
+    /// Maximum corners.
+    max: [f32x4; 3],
+    /// An inner child's node index, or a leaf child's first item.
+    child: [u32; 4],
+    /// 0 for an inner child, the item count for a leaf child, [`EMPTY`] for no child.
+    count: [u16; 4],
+}
+
+/// The `count` of an unused child slot.
+const EMPTY: u16 = u16::MAX;
+
+/// The deepest a traversal stack gets: three pending children per level of a tree whose
+/// depth is capped at [`MAX_DEPTH`] (collapsing never deepens a tree), and a margin.
+pub const STACK_SIZE: usize = 3 * MAX_DEPTH + 4;
+
+/// A pending child on the traversal stack.
+#[derive(Debug, Clone, Copy, Default)]
+struct Entry {
+    child: u32,
+    count: u16,
+    t: f32,
+}
+
+/// A traversal stack, reused from ray to ray so that no ray pays for initialising one.
+#[derive(Debug, Clone)]
+pub struct Stack {
+    entries: [Entry; STACK_SIZE],
+}
+
+impl Default for Stack {
+    fn default() -> Self {
+        Self {
+            entries: [Entry::default(); STACK_SIZE],
+        }
+    }
+}
+
+/// The four-wide BVH.
+#[derive(Debug, Clone, Default)]
+pub struct Bvh4 {
+    nodes: Vec<Node4>,
+    /// The root, as a child reference: a leaf root is a leaf child of no node.
+    root: (u32, u16),
+    bounds: Aabb,
+}
+
+/// A ray prepared for four-wide box tests.
+#[derive(Debug, Clone, Copy)]
+pub struct Query4 {
+    origin: [f32x4; 3],
+    inv: [f32x4; 3],
+    neg: [bool; 3],
+    /// Some direction component has an infinite reciprocal, so a slab can give
+    /// `0 * inf = NaN`.
+    infinite_inv: bool,
+}
+
+impl Query4 {
+    /// Prepares `q` for four-wide tests.
+    #[inline]
+    #[must_use]
+    pub fn new(q: &RayQuery) -> Self {
+        let o = q.ray.origin;
+        let i = q.inv_dir;
+        Self {
+            origin: [f32x4::splat(o.x), f32x4::splat(o.y), f32x4::splat(o.z)],
+            inv: [f32x4::splat(i.x), f32x4::splat(i.y), f32x4::splat(i.z)],
+            neg: q.dir_is_neg,
+            infinite_inv: !i.is_finite(),
+        }
+    }
+}
+
+impl Bvh4 {
+    /// Collapses a binary BVH whose items are contiguous in leaf order.
+    #[must_use]
+    pub fn from_binary(bvh: &Bvh) -> Self {
+        let nodes2 = bvh.nodes();
+        if nodes2.is_empty() {
+            return Self {
+                nodes: Vec::new(),
+                root: (0, EMPTY),
+                bounds: Aabb::EMPTY,
+            };
+        }
+        let mut out = Self {
+            nodes: Vec::with_capacity(nodes2.len() / 2 + 1),
+            root: (0, EMPTY),
+            bounds: nodes2[0].bounds,
+        };
+        if nodes2[0].is_leaf() {
+            out.root = (nodes2[0].offset, nodes2[0].count);
+        } else {
+            let index = out.collapse(nodes2, 0);
+            out.root = (index, 0);
+        }
+        out
+    }
+
+    /// Builds the wide node for binary inner node `i`; returns its index.
+    fn collapse(&mut self, nodes2: &[super::bvh::Node], i: usize) -> u32 {
+        let children_of = |i: usize| [i + 1, nodes2[i].offset as usize];
+        let mut kids: Vec<usize> = children_of(i).to_vec();
+        // Open the largest inner child until there are four.
+        while kids.len() < 4 {
+            let Some((k, _)) = kids
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| !nodes2[**c].is_leaf())
+                .max_by(|a, b| {
+                    nodes2[*a.1]
+                        .bounds
+                        .surface_area()
+                        .total_cmp(&nodes2[*b.1].bounds.surface_area())
+                })
+            else {
+                break;
+            };
+            let c = kids.remove(k);
+            kids.splice(k..k, children_of(c));
+        }
+        let index = self.nodes.len();
+        self.nodes.push(Node4 {
+            min: [f32x4::splat(f32::INFINITY); 3],
+            max: [f32x4::splat(f32::NEG_INFINITY); 3],
+            child: [0; 4],
+            count: [EMPTY; 4],
+        });
+        let mut min = [[f32::INFINITY; 4]; 3];
+        let mut max = [[f32::NEG_INFINITY; 4]; 3];
+        let mut child = [0u32; 4];
+        let mut count = [EMPTY; 4];
+        for (lane, &c) in kids.iter().enumerate() {
+            let n = nodes2[c];
+            for axis in 0..3 {
+                min[axis][lane] = n.bounds.min[axis];
+                max[axis][lane] = n.bounds.max[axis];
+            }
+            if n.is_leaf() {
+                child[lane] = n.offset;
+                count[lane] = n.count;
+            } else {
+                child[lane] = self.collapse(nodes2, c);
+                count[lane] = 0;
+            }
+        }
+        self.nodes[index] = Node4 {
+            min: min.map(f32x4::from),
+            max: max.map(f32x4::from),
+            child,
+            count,
+        };
+        index as u32
+    }
+
+    /// The number of wide nodes.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the tree has no nodes (it may still be a single leaf).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Enter distances of the four children of `node` and which of them the ray enters
+    /// within `[t_min, t_max]` (bit `i` of the mask for child `i`).
+    #[inline(always)]
+    fn test<K: Kernel>(node: &Node4, q: &Query4, t_min: f32, t_max: f32) -> (f32x4, u32) {
+        let pick = |axis: usize| {
+            let (lo, hi) = if q.neg[axis] {
+                (node.max[axis], node.min[axis])
+            } else {
+                (node.min[axis], node.max[axis])
+            };
+            (
+                (lo - q.origin[axis]) * q.inv[axis],
+                (hi - q.origin[axis]) * q.inv[axis],
+            )
+        };
+        let (mut nx, mut fx) = pick(0);
+        let (mut ny, mut fy) = pick(1);
+        let (mut nz, mut fz) = pick(2);
+        if K::NUMERICS.safe_boxes {
+            if q.infinite_inv {
+                // 0 * inf: a ray running inside a slab plane. Such a slab must not cut
+                // the interval (Ize, "Robust BVH Ray Traversal").
+                let lo = f32x4::splat(f32::NEG_INFINITY);
+                let hi = f32x4::splat(f32::INFINITY);
+                nx = nx.is_nan().select(lo, nx);
+                ny = ny.is_nan().select(lo, ny);
+                nz = nz.is_nan().select(lo, nz);
+                fx = fx.is_nan().select(hi, fx);
+                fy = fy.is_nan().select(hi, fy);
+                fz = fz.is_nan().select(hi, fz);
+            }
+            // Round the far distance up so rounding never culls a box the ray touches.
+            let up = f32x4::splat(1.0 + 2.0 * gamma(3));
+            fx *= up;
+            fy *= up;
+            fz *= up;
+        }
+        let t0 = nx.fast_max(ny).fast_max(nz).fast_max(f32x4::splat(t_min));
+        let t1 = fx.fast_min(fy).fast_min(fz).fast_min(f32x4::splat(t_max));
+        (t0, t0.simd_le(t1).to_bitmask())
+    }
+
+    /// Visits the leaves whose boxes the ray enters before `t_max`, nearest first.
+    /// `leaf(first, count, t_max)` tests items `first..first + count` and returns the
+    /// distance of a hit nearer than `t_max`, which becomes the new `t_max`. Returns the
+    /// final `t_max`.
+    #[inline]
+    pub fn intersect<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        mut t_max: f32,
+        mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
+    ) -> f32 {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return t_max;
+        }
+        if root_count > 0 {
+            if K::aabb(&self.bounds, q, t_min, t_max)
+                && let Some(t) = leaf(root, u32::from(root_count), t_max)
+            {
+                t_max = t;
+            }
+            return t_max;
+        }
+        let q4 = Query4::new(q);
+        let entries = &mut stack.entries;
+        let mut top = 0usize;
+        let mut node = root as usize;
+        loop {
+            let n = &self.nodes[node];
+            let (t0, mut mask) = Self::test::<K>(n, &q4, t_min, t_max);
+            let t0 = t0.to_array();
+            // Collect the children entered, nearest first.
+            let mut hits = [(0u32, 0u16, 0f32); 4];
+            let mut k = 0;
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                if n.count[lane] == EMPTY {
+                    continue;
+                }
+                let mut j = k;
+                while j > 0 && hits[j - 1].2 > t0[lane] {
+                    hits[j] = hits[j - 1];
+                    j -= 1;
+                }
+                hits[j] = (n.child[lane], n.count[lane], t0[lane]);
+                k += 1;
+            }
+            // Push all but the nearest, farthest first; go on with the nearest if it is
+            // an inner node, else test leaves as they come.
+            let mut next = None;
+            for &(child, count, t) in hits[..k].iter().rev() {
+                entries[top] = Entry { child, count, t };
+                top += 1;
+            }
+            while top > 0 {
+                top -= 1;
+                let e = entries[top];
+                if e.t > t_max {
+                    continue;
+                }
+                if e.count == 0 {
+                    next = Some(e.child as usize);
+                    break;
+                }
+                if let Some(t) = leaf(e.child, u32::from(e.count), t_max) {
+                    t_max = t;
+                }
+            }
+            match next {
+                Some(i) => node = i,
+                None => return t_max,
+            }
+        }
+    }
+
+    /// Whether any leaf reports a blocker before `t_max`: `leaf(first, count)` says
+    /// whether one of its items blocks the ray; traversal stops at the first that does.
+    #[inline]
+    pub fn any_hit<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+        mut leaf: impl FnMut(u32, u32) -> bool,
+    ) -> bool {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return false;
+        }
+        if root_count > 0 {
+            return K::aabb(&self.bounds, q, t_min, t_max) && leaf(root, u32::from(root_count));
+        }
+        let q4 = Query4::new(q);
+        let entries = &mut stack.entries;
+        let mut top = 0usize;
+        let mut node = root as usize;
+        loop {
+            let n = &self.nodes[node];
+            let (_, mut mask) = Self::test::<K>(n, &q4, t_min, t_max);
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                match n.count[lane] {
+                    EMPTY => {}
+                    0 => {
+                        entries[top] = Entry {
+                            child: n.child[lane],
+                            count: 0,
+                            t: 0.0,
+                        };
+                        top += 1;
+                    }
+                    count => {
+                        if leaf(n.child[lane], u32::from(count)) {
+                            return true;
+                        }
+                    }
+                }
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            node = entries[top].child as usize;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::SplitMethod;
+    use crate::geom::Ray;
+    use crate::geom::numerics::Robust;
+    use glam::Vec3;
+
+    fn boxes(n: usize) -> Vec<Aabb> {
+        (0..n)
+            .map(|i| {
+                let p = Vec3::new(
+                    (i * 7 % 23) as f32,
+                    (i * 5 % 19) as f32,
+                    (i * 3 % 17) as f32,
+                );
+                Aabb::new(p, p + Vec3::splat(0.6))
+            })
+            .collect()
+    }
+
+    /// Every leaf item whose box a ray enters, found through the binary and the wide tree.
+    #[test]
+    fn wide_tree_visits_what_the_binary_tree_visits() {
+        for method in [SplitMethod::Spec, SplitMethod::Sah] {
+            for n in [1, 3, 4, 5, 17, 300] {
+                let b = boxes(n);
+                let mut bvh = Bvh::build(&b, method);
+                let order = bvh.make_items_contiguous();
+                let wide = Bvh4::from_binary(&bvh);
+                let mut stack = Stack::default();
+                for k in 0..200 {
+                    let o = Vec3::new(-5.0 + (k % 7) as f32, -3.0 + (k % 5) as f32, -10.0);
+                    let d = Vec3::new(0.6 + (k % 3) as f32 * 0.1, 0.5, 1.0).normalize();
+                    let q = RayQuery::new(Ray::new(o, d));
+                    let mut binary = Vec::new();
+                    bvh.intersect::<Robust>(&q, 0.0, f32::INFINITY, |i, _| {
+                        binary.push(order[i as usize]);
+                        None
+                    });
+                    let mut four = Vec::new();
+                    wide.intersect::<Robust>(
+                        &q,
+                        &mut stack,
+                        0.0,
+                        f32::INFINITY,
+                        |first, count, _| {
+                            four.extend((first..first + count).map(|i| order[i as usize]));
+                            None
+                        },
+                    );
+                    binary.sort_unstable();
+                    four.sort_unstable();
+                    assert_eq!(binary, four, "{method:?}, n = {n}, ray {k}");
+                    let expect = b
+                        .iter()
+                        .any(|bb| bb.intersect(&q, 0.0, f32::INFINITY).is_some());
+                    let any =
+                        wide.any_hit::<Robust>(&q, &mut stack, 0.0, f32::INFINITY, |_, _| true);
+                    assert_eq!(any, !four.is_empty());
+                    assert!(!expect || any, "a box the ray enters was skipped");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rays_inside_a_slab_plane_do_not_lose_boxes() {
+        // Origin on the face x = 0 of the boxes, direction x = +0 and -0.
+        let b = vec![
+            Aabb::new(Vec3::ZERO, Vec3::ONE),
+            Aabb::new(Vec3::new(0.0, 2.0, 0.0), Vec3::new(1.0, 3.0, 1.0)),
+            Aabb::new(Vec3::splat(5.0), Vec3::splat(6.0)),
+            Aabb::new(Vec3::splat(7.0), Vec3::splat(8.0)),
+            Aabb::new(Vec3::splat(9.0), Vec3::splat(10.0)),
+        ];
+        let mut bvh = Bvh::build(&b, SplitMethod::Sah);
+        bvh.make_items_contiguous();
+        let wide = Bvh4::from_binary(&bvh);
+        let mut stack = Stack::default();
+        for dx in [0.0f32, -0.0] {
+            let q = RayQuery::new(Ray::new(Vec3::new(0.0, 0.5, -1.0), Vec3::new(dx, 0.0, 1.0)));
+            let mut seen = 0;
+            wide.intersect::<Robust>(&q, &mut stack, 0.0, f32::INFINITY, |_, c, _| {
+                seen += c;
+                None
+            });
+            assert!(
+                seen >= 1,
+                "the box the ray runs along was culled (dx = {dx:?})"
+            );
+        }
+    }
+}
