@@ -4,6 +4,7 @@
 //! 1 an invalid scene (or differing images), 2 a usage or I/O error.
 
 pub mod args;
+pub mod compare;
 pub mod render;
 pub mod report;
 pub mod schema;
@@ -55,5 +56,6 @@ pub fn run(args: Args) -> Outcome {
         Command::Render(a) => render::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Schema(a) => schema::run(&a),
+        Command::Compare(a) => compare::run(&a),
     }
 }
