@@ -5,8 +5,8 @@ use super::Outcome;
 use super::args::CompareArgs;
 use super::report::eprint_error;
 use crate::render::compare::{
-    Mask, Mismatch, Tolerance, Verdict, diff_image, percent_text, pixels_text, psnr_text,
-    read_mask, read_rgb,
+    Mask, Mismatch, Tolerance, Verdict, diff_image, level_text, percent_text, pixels_text,
+    psnr_text, read_mask, read_rgb,
 };
 use crate::render::{RenderError, RgbImage};
 use serde::Serialize;
@@ -142,8 +142,8 @@ fn print_human(
         m.height,
         pixels_text(m.pixels)
     );
-    println!("mean abs   {:.4} / 255", m.mean_abs);
-    println!("rmse       {:.4} / 255", m.rmse);
+    println!("mean abs   {} / 255", level_text(m.mean_abs));
+    println!("rmse       {} / 255", level_text(m.rmse));
     println!("psnr       {}", psnr_text(m.psnr_db));
     match m.max_at {
         Some([x, y]) => println!("largest    {} / 255 at ({x}, {y})", m.max_diff),

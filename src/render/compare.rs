@@ -63,17 +63,17 @@ impl Metrics {
 }
 
 impl fmt::Display for Metrics {
-    /// One line: `mean 0.0001 / 255, RMSE 0.0577, PSNR 72.90 dB, largest 32 at (3, 4),
-    /// 1 pixel over 16 (0.0003 %)`, or `identical (76800 pixels compared)`.
+    /// One line: `mean 0.000035 / 255, RMSE 0.0333, PSNR 77.67 dB, largest 32 at
+    /// (320, 240), 1 pixel over 16 (0.0003 %)`, or `identical (76800 pixels compared)`.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.identical() {
             return write!(f, "identical ({} compared)", pixels_text(self.pixels));
         }
         write!(
             f,
-            "mean {:.4} / 255, RMSE {:.4}, PSNR {}, largest {}",
-            self.mean_abs,
-            self.rmse,
+            "mean {} / 255, RMSE {}, PSNR {}, largest {}",
+            level_text(self.mean_abs),
+            level_text(self.rmse),
             psnr_text(self.psnr_db),
             self.max_diff
         )?;
@@ -87,6 +87,17 @@ impl fmt::Display for Metrics {
             self.threshold,
             percent_text(self.share_over())
         )
+    }
+}
+
+/// A difference in 8-bit levels: four decimals, or six below 0.01 so that one changed
+/// pixel in a large image does not print as `0.0000`.
+#[must_use]
+pub fn level_text(x: f64) -> String {
+    if x > 0.0 && x < 0.01 {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.4}")
     }
 }
 
@@ -401,7 +412,7 @@ impl Tolerance {
         {
             push(
                 "mean abs. difference".into(),
-                format!("{:.4} / 255", m.mean_abs),
+                format!("{} / 255", level_text(m.mean_abs)),
                 format!("at most {limit}"),
             );
         }
@@ -410,7 +421,7 @@ impl Tolerance {
         {
             push(
                 "RMSE".into(),
-                format!("{:.4} / 255", m.rmse),
+                format!("{} / 255", level_text(m.rmse)),
                 format!("at most {limit}"),
             );
         }
@@ -729,6 +740,13 @@ mod tests {
         assert!(!Tolerance::REPORT_ONLY.has_limits());
         assert!(Tolerance::REPORT_ONLY.violations(&m).is_empty());
         assert_eq!(Tolerance::REPORT_ONLY.to_string(), "no limits");
+    }
+
+    #[test]
+    fn small_differences_keep_their_digits() {
+        assert_eq!(level_text(0.0), "0.0000");
+        assert_eq!(level_text(32.0 / 921_600.0), "0.000035");
+        assert_eq!(level_text(0.1462), "0.1462");
     }
 
     #[test]
