@@ -15,7 +15,7 @@ mod spec;
 pub use bvh::{Bvh, BvhStats, SplitMethod};
 pub use bvh4::Bvh4;
 
-use crate::geom::numerics::Kernel;
+use crate::geom::numerics::{Kernel, TriangleRay};
 use crate::geom::{Intersection, Plane, Ray, RayQuery, Shape, Sphere, Triangle};
 use crate::scene::Object;
 use glam::Vec2;
@@ -211,12 +211,13 @@ impl Accel {
         };
         let bvh = self.mesh_bvhs[object as usize].as_ref()?;
         let triangles = &mesh.triangles;
+        let tri_ray = TriangleRay::new(&q.ray);
         let mut found = None;
         bvh.intersect::<K>(q, stack, t_min, t_max, |first, count, mut t_max| {
             let mut hit = None;
             for k in first..first + count {
                 let t = &triangles[k as usize];
-                if let Some(h) = K::triangle(t.a, t.b, t.c, &q.ray, t_min, t_max) {
+                if let Some(h) = K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max) {
                     t_max = h.t;
                     hit = Some(Intersection {
                         t: h.t,
@@ -271,12 +272,13 @@ impl Accel {
                             ) else {
                                 return false;
                             };
+                            let tri_ray = TriangleRay::new(ray);
                             bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
-                                m.triangles[first as usize..(first + count) as usize]
-                                    .iter()
-                                    .any(|t| {
-                                        K::triangle(t.a, t.b, t.c, ray, t_min, t_max).is_some()
-                                    })
+                                let tris = &m.triangles[first as usize..(first + count) as usize];
+                                tris.iter().any(|t| {
+                                    K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max)
+                                        .is_some()
+                                })
                             })
                         }
                     })

@@ -11,7 +11,10 @@ use super::bbox::Aabb;
 use super::plane::Plane;
 use super::ray::{Ray, RayQuery};
 use super::sphere::Sphere;
-use super::triangle::{TriangleHit, intersect_moller_trumbore, intersect_watertight};
+use super::triangle::{
+    TriangleHit, WatertightRay, intersect_moller_trumbore, intersect_watertight,
+    intersect_watertight_prepared,
+};
 use glam::Vec3;
 
 /// Which method each numerically delicate step uses.
@@ -108,6 +111,27 @@ impl Default for Numerics {
     }
 }
 
+/// A ray prepared for testing against many triangles.
+#[derive(Debug, Clone, Copy)]
+pub struct TriangleRay {
+    /// The ray.
+    pub ray: Ray,
+    /// Its permutation and shear for the watertight test.
+    pub watertight: WatertightRay,
+}
+
+impl TriangleRay {
+    /// Prepares `ray`.
+    #[inline]
+    #[must_use]
+    pub fn new(ray: &Ray) -> Self {
+        Self {
+            ray: *ray,
+            watertight: WatertightRay::new(ray),
+        }
+    }
+}
+
 /// A compile-time choice of [`Numerics`] for the hot path.
 pub trait Kernel: Copy + Default + Send + Sync + 'static {
     /// The methods this kernel uses.
@@ -127,6 +151,23 @@ pub trait Kernel: Copy + Default + Send + Sync + 'static {
             intersect_watertight(a, b, c, ray, t_min, t_max)
         } else {
             intersect_moller_trumbore(a, b, c, ray, t_min, t_max)
+        }
+    }
+
+    /// Ray/triangle test with the ray prepared once for many triangles.
+    #[inline(always)]
+    fn triangle_prepared(
+        a: Vec3,
+        b: Vec3,
+        c: Vec3,
+        ray: &TriangleRay,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<TriangleHit> {
+        if Self::NUMERICS.watertight_triangles {
+            intersect_watertight_prepared(a, b, c, &ray.watertight, t_min, t_max)
+        } else {
+            intersect_moller_trumbore(a, b, c, &ray.ray, t_min, t_max)
         }
     }
 

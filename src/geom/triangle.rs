@@ -5,7 +5,7 @@ use super::bbox::Aabb;
 use super::ray::Ray;
 use super::robust::{gamma, is_zero};
 use super::{canonical_vec, vec_approx_eq};
-use glam::{DVec3, Vec2, Vec3};
+use glam::{Vec2, Vec3};
 use std::hash::{Hash, Hasher};
 
 /// A triangle with corners `a`, `b`, `c`.
@@ -165,18 +165,50 @@ pub fn intersect_moller_trumbore(
     })
 }
 
-#[inline]
-fn permute(v: Vec3, x: usize, y: usize, z: usize) -> Vec3 {
-    Vec3::new(v[x], v[y], v[z])
+/// A ray prepared for the watertight test, once per ray (Woop et al.): the permutation
+/// that makes its largest direction component z, and the shear that turns it into +z.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WatertightRay {
+    origin: Vec3,
+    k: [usize; 3],
+    sx: f32,
+    sy: f32,
+    sz: f32,
 }
 
-/// `a*b - c*d` with the error of one rounding (Kahan's algorithm with an FMA).
-#[inline]
-fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
-    let cd = c * d;
-    let dop = a.mul_add(b, -cd);
-    let err = (-c).mul_add(d, cd);
-    dop + err
+impl WatertightRay {
+    /// Prepares `ray`.
+    #[inline]
+    #[must_use]
+    pub fn new(ray: &Ray) -> Self {
+        let d = ray.dir;
+        let kz = d.abs().max_position();
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let sz = 1.0 / d[kz];
+        Self {
+            origin: ray.origin,
+            k: [kx, ky, kz],
+            sx: -d[kx] * sz,
+            sy: -d[ky] * sz,
+            sz,
+        }
+    }
+
+    /// `p - origin`, permuted.
+    #[inline(always)]
+    fn local(&self, p: Vec3) -> Vec3 {
+        let v = (p - self.origin).to_array();
+        Vec3::new(v[self.k[0]], v[self.k[1]], v[self.k[2]])
+    }
+}
+
+/// `a*b - c*d` with an exact sign: the f32 products are exact in f64, so only the
+/// difference is rounded, once, before the cast back. Two triangles sharing an edge get
+/// exactly opposite values for it, so no ray slips between them.
+#[inline(always)]
+fn edge(a: f32, b: f32, c: f32, d: f32) -> f32 {
+    (f64::from(a) * f64::from(b) - f64::from(c) * f64::from(d)) as f32
 }
 
 /// The watertight test on corners `a, b, c`; see [`Triangle::intersect`].
@@ -190,36 +222,33 @@ pub fn intersect_watertight(
     t_min: f32,
     t_max: f32,
 ) -> Option<TriangleHit> {
-    // Translate to the ray origin, permute so the ray's largest direction component is z.
-    let d = ray.dir;
-    let kz = d.abs().max_position();
-    let kx = if kz == 2 { 0 } else { kz + 1 };
-    let ky = if kx == 2 { 0 } else { kx + 1 };
-    let d = permute(d, kx, ky, kz);
-    let mut p0 = permute(a - ray.origin, kx, ky, kz);
-    let mut p1 = permute(b - ray.origin, kx, ky, kz);
-    let mut p2 = permute(c - ray.origin, kx, ky, kz);
-    // Shear so the ray runs along +z.
-    let sz = 1.0 / d.z;
-    let sx = -d.x * sz;
-    let sy = -d.y * sz;
-    p0.x += sx * p0.z;
-    p0.y += sy * p0.z;
-    p1.x += sx * p1.z;
-    p1.y += sy * p1.z;
-    p2.x += sx * p2.z;
-    p2.y += sy * p2.z;
-    // Edge functions; redone in f64 when one is exactly zero (the ray meets an edge or a
-    // vertex), where the sign decides which of two neighbours is hit.
-    let mut e0 = difference_of_products(p1.x, p2.y, p1.y, p2.x);
-    let mut e1 = difference_of_products(p2.x, p0.y, p2.y, p0.x);
-    let mut e2 = difference_of_products(p0.x, p1.y, p0.y, p1.x);
-    if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
-        let (q0, q1, q2): (DVec3, DVec3, DVec3) = (p0.as_dvec3(), p1.as_dvec3(), p2.as_dvec3());
-        e0 = (q1.x * q2.y - q1.y * q2.x) as f32;
-        e1 = (q2.x * q0.y - q2.y * q0.x) as f32;
-        e2 = (q0.x * q1.y - q0.y * q1.x) as f32;
-    }
+    intersect_watertight_prepared(a, b, c, &WatertightRay::new(ray), t_min, t_max)
+}
+
+/// The watertight test with the ray's permutation and shear already computed.
+#[inline]
+#[must_use]
+pub fn intersect_watertight_prepared(
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    w: &WatertightRay,
+    t_min: f32,
+    t_max: f32,
+) -> Option<TriangleHit> {
+    // Translate to the ray origin, permute, shear so the ray runs along +z.
+    let mut p0 = w.local(a);
+    let mut p1 = w.local(b);
+    let mut p2 = w.local(c);
+    p0.x += w.sx * p0.z;
+    p0.y += w.sy * p0.z;
+    p1.x += w.sx * p1.z;
+    p1.y += w.sy * p1.z;
+    p2.x += w.sx * p2.z;
+    p2.y += w.sy * p2.z;
+    let e0 = edge(p1.x, p2.y, p1.y, p2.x);
+    let e1 = edge(p2.x, p0.y, p2.y, p0.x);
+    let e2 = edge(p0.x, p1.y, p0.y, p1.x);
     if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
         return None;
     }
@@ -227,9 +256,9 @@ pub fn intersect_watertight(
     if det == 0.0 || !det.is_finite() {
         return None;
     }
-    p0.z *= sz;
-    p1.z *= sz;
-    p2.z *= sz;
+    p0.z *= w.sz;
+    p1.z *= w.sz;
+    p2.z *= w.sz;
     let t_scaled = e0 * p0.z + e1 * p1.z + e2 * p2.z;
     if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
         return None;
@@ -239,6 +268,9 @@ pub fn intersect_watertight(
     }
     let inv_det = 1.0 / det;
     let t = t_scaled * inv_det;
+    if t < t_min {
+        return None;
+    }
     // Refuse t that is not certainly positive given the rounding of the computation above
     // (pbrt-v4, "Managing Rounding Error", triangle t bound).
     let max_zt = Vec3::new(p0.z, p1.z, p2.z).abs().max_element();
@@ -251,7 +283,7 @@ pub fn intersect_watertight(
     let max_e = Vec3::new(e0, e1, e2).abs().max_element();
     let delta_t =
         3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-    if t <= delta_t || t < t_min {
+    if t <= delta_t {
         return None;
     }
     Some(TriangleHit {

@@ -25,14 +25,7 @@ impl Transfer {
         let c = c.max(0.0).min(1.0);
         match self {
             Transfer::Linear => (c * 255.0).floor() as u8,
-            Transfer::Srgb => {
-                let s = if c <= 0.003_130_8 {
-                    12.92 * c
-                } else {
-                    1.055 * c.powf(1.0 / 2.4) - 0.055
-                };
-                (s * 255.0).round() as u8
-            }
+            Transfer::Srgb => srgb_encode(c),
         }
     }
 
@@ -40,6 +33,112 @@ impl Transfer {
     #[inline]
     #[must_use]
     pub fn encode_rgb(self, c: Vec3) -> [u8; 3] {
+        [self.encode(c.x), self.encode(c.y), self.encode(c.z)]
+    }
+}
+
+/// The sRGB curve, rounded to 8 bits (half away from zero).
+fn srgb_exact(c: f32) -> u8 {
+    let s = if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0).round() as u8
+}
+
+/// For each 8-bit value `v` in 1..=255, the smallest `c` in [0, 1] that [`srgb_exact`]
+/// maps to `v` or more. Encoding is then a binary search, with exactly the results of
+/// the formula but no `powf` per channel.
+fn srgb_thresholds() -> &'static [f32; 255] {
+    static TABLE: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [0f32; 255];
+        for (i, slot) in t.iter_mut().enumerate() {
+            let v = i as u8 + 1;
+            // Non-negative floats order like their bits: bisect on the bits.
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if srgb_exact(f32::from_bits(mid)) >= v {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *slot = f32::from_bits(lo);
+        }
+        t
+    })
+}
+
+/// Cells of the first guess of [`srgb_encode`]: fine enough that a guess is never more
+/// than two steps below the answer (the thresholds are at least 3e-4 apart).
+const SRGB_CELLS: usize = 8192;
+
+/// The lowest 8-bit value in each cell `[k, k + 1) / SRGB_CELLS` of [0, 1].
+fn srgb_guesses() -> &'static [u8; SRGB_CELLS + 1] {
+    static TABLE: std::sync::OnceLock<[u8; SRGB_CELLS + 1]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let t = srgb_thresholds();
+        let mut g = [0u8; SRGB_CELLS + 1];
+        for (k, slot) in g.iter_mut().enumerate() {
+            let c = k as f32 / SRGB_CELLS as f32;
+            *slot = t.partition_point(|&x| x <= c) as u8;
+        }
+        g
+    })
+}
+
+/// [`srgb_exact`] of `c` in [0, 1], by table: a guess from the cell of `c`, then a step
+/// up for each threshold `c` reaches.
+#[inline]
+fn srgb_encode(c: f32) -> u8 {
+    Encoder::new(Transfer::Srgb).encode(c)
+}
+
+/// A [`Transfer`] with its tables at hand, for encoding many pixels.
+#[derive(Debug, Clone, Copy)]
+pub struct Encoder {
+    transfer: Transfer,
+    thresholds: &'static [f32; 255],
+    guesses: &'static [u8; SRGB_CELLS + 1],
+}
+
+impl Encoder {
+    /// An encoder for `transfer`.
+    #[must_use]
+    pub fn new(transfer: Transfer) -> Self {
+        Self {
+            transfer,
+            thresholds: srgb_thresholds(),
+            guesses: srgb_guesses(),
+        }
+    }
+
+    /// The 8-bit value of channel `c`, exactly as [`Transfer::encode`] gives it.
+    #[inline]
+    #[must_use]
+    pub fn encode(&self, c: f32) -> u8 {
+        // Not `clamp`: it keeps NaN, and NaN must become 0.
+        #[allow(clippy::manual_clamp)]
+        let c = c.max(0.0).min(1.0);
+        match self.transfer {
+            Transfer::Linear => (c * 255.0).floor() as u8,
+            Transfer::Srgb => {
+                let mut v = self.guesses[(c * SRGB_CELLS as f32) as usize];
+                while v < 255 && c >= self.thresholds[v as usize] {
+                    v += 1;
+                }
+                v
+            }
+        }
+    }
+
+    /// The 8-bit RGB of a colour.
+    #[inline]
+    #[must_use]
+    pub fn encode_rgb(&self, c: Vec3) -> [u8; 3] {
         [self.encode(c.x), self.encode(c.y), self.encode(c.z)]
     }
 }
@@ -147,6 +246,19 @@ mod tests {
         assert_eq!(Transfer::Linear.encode(0.0), 0);
         assert_eq!(Transfer::Linear.encode(0.05), 12);
         assert_eq!(Transfer::Linear.encode(f32::NAN), 0);
+    }
+
+    #[test]
+    fn srgb_table_gives_the_formula_exactly() {
+        for i in 0..=100_000u32 {
+            let c = i as f32 / 100_000.0;
+            assert_eq!(Transfer::Srgb.encode(c), srgb_exact(c), "c = {c}");
+        }
+        for &t in srgb_thresholds() {
+            assert_eq!(Transfer::Srgb.encode(t), srgb_exact(t));
+            let below = f32::from_bits(t.to_bits() - 1);
+            assert_eq!(Transfer::Srgb.encode(below), srgb_exact(below));
+        }
     }
 
     #[test]

@@ -84,7 +84,7 @@ fn render_with<K: Kernel>(
         message: e.to_string(),
     })?;
     let (width, height) = (scene.image.width, scene.image.height);
-    let transfer = scene.image.transfer;
+    let encoder = image::Encoder::new(scene.image.transfer);
     let tracer = Tracer::<K>::new(scene, accel);
     let progress = options.progress.then(|| {
         let bar = indicatif::ProgressBar::new(u64::from(height));
@@ -108,7 +108,7 @@ fn render_with<K: Kernel>(
                 let mut scratch = Scratch::default();
                 for (px, out) in row.chunks_exact_mut(3).enumerate() {
                     let c = tracer.pixel(px as u32, py as u32, &mut counts, &mut scratch);
-                    out.copy_from_slice(&transfer.encode_rgb(c));
+                    out.copy_from_slice(&encoder.encode_rgb(c));
                 }
                 if let Some(bar) = &progress {
                     bar.inc(1);
