@@ -2,7 +2,7 @@
 
 use super::args::{Format, When};
 use crate::scene::Diagnostic;
-use crate::scene::diagnostic::{Style, render, render_json, render_short};
+use crate::scene::diagnostic::{Style, render, render_json, render_short, render_title};
 use std::io::{IsTerminal, Write};
 
 /// The style for a stream, from `--color` and whether the stream is a terminal (and
@@ -17,7 +17,8 @@ pub fn style(when: When, is_terminal: bool) -> Style {
     if color { Style::Color } else { Style::Plain }
 }
 
-/// Writes diagnostics in `format` to `out`.
+/// Writes diagnostics in `format` to `out`; in the human format each is followed by a blank
+/// line, as rustc prints them.
 pub fn write_diagnostics(
     out: &mut impl Write,
     diagnostics: &[Diagnostic],
@@ -26,7 +27,7 @@ pub fn write_diagnostics(
 ) {
     for d in diagnostics {
         let text = match format {
-            Format::Human => render(d, style),
+            Format::Human => render(d, style) + "\n",
             Format::Short => render_short(d),
             Format::Json => render_json(d),
         };
@@ -43,6 +44,23 @@ pub fn eprint_diagnostics(diagnostics: &[Diagnostic], color: When) {
         Format::Human,
         style,
     );
+}
+
+/// Writes the human format's closing line for one scene file, such as
+/// `error: 2 errors, 1 warning in scenes/bad.ron`; nothing when there is nothing to sum up
+/// (no diagnostics, or only a file that could not be read).
+pub fn write_summary(out: &mut impl Write, file: &str, diagnostics: &[Diagnostic], style: Style) {
+    let located = diagnostics.iter().any(|d| d.location.is_some());
+    if diagnostics.is_empty() || !located {
+        return;
+    }
+    let errors = diagnostics.iter().any(Diagnostic::is_error);
+    let line = render_title(
+        errors,
+        &format!("{} in {file}", count_summary(diagnostics)),
+        style,
+    );
+    let _ = writeln!(out, "{line}");
 }
 
 /// Prints a one-line error (`ronray: error: ...`) to standard error.

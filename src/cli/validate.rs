@@ -1,8 +1,9 @@
 //! `ronray validate`: check scenes, print every problem.
 
 use super::Outcome;
+use super::args::Format;
 use super::args::ValidateArgs;
-use super::report::{style, write_diagnostics};
+use super::report::{style, write_diagnostics, write_summary};
 use crate::error::ErrorKind;
 use crate::scene::load;
 use std::io::{IsTerminal, Write};
@@ -15,10 +16,20 @@ pub fn run(args: &ValidateArgs) -> Outcome {
     let style = style(args.color, stdout.is_terminal());
     let mut out = stdout.lock();
     for path in &args.scenes {
+        let name = path.display().to_string();
+        let summary = |out: &mut std::io::StdoutLock, d: &[crate::scene::Diagnostic]| {
+            if args.format == Format::Human {
+                write_summary(out, &name, d, style);
+            }
+        };
         match load(path) {
-            Ok(loaded) => write_diagnostics(&mut out, &loaded.warnings, args.format, style),
+            Ok(loaded) => {
+                write_diagnostics(&mut out, &loaded.warnings, args.format, style);
+                summary(&mut out, &loaded.warnings);
+            }
             Err(e) => {
                 write_diagnostics(&mut out, &e.diagnostics, args.format, style);
+                summary(&mut out, &e.diagnostics);
                 // A scene file that cannot be read at all is an I/O error (2); anything
                 // wrong inside it makes it invalid (1).
                 let unreadable = e.diagnostics.len() == 1

@@ -71,7 +71,8 @@ pub fn camera(a: CameraArgs) -> Result<Camera, FactoryError> {
             "up",
             format!(
                 "camera up must not be zero or parallel to the view direction {}, found {}",
-                vec3(-view.normalize()),
+                // `+ 0.0` prints -0.0 as 0.0.
+                vec3(-view.normalize() + Vec3::ZERO),
                 vec3(a.up)
             ),
         )
@@ -129,7 +130,8 @@ pub fn image(
                 ErrorKind::Unsupported,
                 Some(arg),
                 format!("{what} must be at most {MAX_IMAGE_SIDE} pixels, found {v}"),
-            ));
+            )
+            .with_label(format!("larger than {MAX_IMAGE_SIDE}")));
         }
     }
     if samples == 0 {
@@ -145,7 +147,12 @@ pub fn image(
             ErrorKind::Unsupported,
             Some("samples"),
             format!("samples per axis must be at most {MAX_SAMPLES}, found {samples}"),
-        ));
+        )
+        .with_label(format!("more than {MAX_SAMPLES}"))
+        .with_help(format!(
+            "{MAX_SAMPLES} samples per axis already casts {} rays per pixel",
+            MAX_SAMPLES * MAX_SAMPLES
+        )));
     }
     Ok(ImageSettings {
         width,

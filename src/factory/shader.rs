@@ -60,11 +60,11 @@ pub fn checkerboard(
         return Err(FactoryError::invalid(
             "scale",
             format!(
-                "checkerboard scale must be a finite number >= 0, found {}",
+                "checkerboard scale must be a finite number greater than 1e-5, found {}",
                 num(scale)
             ),
         )
-        .with_label("expected a finite number > 0"));
+        .with_label("expected a finite number > 1e-5"));
     }
     if is_zero(scale) {
         return Err(FactoryError::new(
@@ -75,7 +75,7 @@ pub fn checkerboard(
                 num(scale)
             ),
         )
-        .with_label("a scale this small is not supported")
+        .with_label("too small to draw")
         .with_help("squares of side zero cannot be drawn; use a scale such as 1.0"));
     }
     Ok(table.push(Shader::Checkerboard(Checkerboard { even, odd, scale })))

@@ -46,6 +46,8 @@ pub struct Finding {
     pub notes: Vec<String>,
     /// A place in another file (an OBJ file) where the problem is.
     pub external: Option<Box<FileLocation>>,
+    /// Other values of the scene worth showing, each with a label.
+    pub related: Vec<(ScenePath, String)>,
 }
 
 impl Finding {
@@ -62,6 +64,7 @@ impl Finding {
             help: None,
             notes: Vec::new(),
             external: None,
+            related: Vec::new(),
         }
     }
 
@@ -99,6 +102,38 @@ impl Finding {
     }
 }
 
+/// What a scene definition lacks compared with its file, when items that failed to parse
+/// were left out of it: the build must not report what follows only from their absence
+/// (a shader unused because its only user is missing, an unknown name whose definition is
+/// missing), and must name the items that remain by their places in the file.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Gaps {
+    /// The file's index of each object of the definition (empty: the same index).
+    pub object_index: Vec<usize>,
+    /// The file's index of each light of the definition (empty: the same index).
+    pub light_index: Vec<usize>,
+    /// Shaders whose definitions failed to parse: references to them are not errors.
+    pub broken_shaders: Vec<String>,
+    /// The `shaders` map itself failed to parse: no shader name is known to be wrong.
+    pub no_shaders: bool,
+    /// Names referred to from items that failed to parse: those shaders count as used.
+    pub referenced: Vec<String>,
+    /// The objects could not be read at all: no shader counts as unused.
+    pub no_objects: bool,
+    /// The camera failed to parse and a stand-in took its place: no camera warnings.
+    pub no_camera: bool,
+}
+
+impl Gaps {
+    fn object(&self, i: usize) -> usize {
+        self.object_index.get(i).copied().unwrap_or(i)
+    }
+
+    fn light(&self, i: usize) -> usize {
+        self.light_index.get(i).copied().unwrap_or(i)
+    }
+}
+
 /// The scene, if every item was valid, and everything found on the way.
 #[derive(Debug)]
 pub struct Built {
@@ -129,6 +164,9 @@ enum Resolved {
 struct Builder<'a> {
     def: &'a SceneDef,
     base_dir: &'a Path,
+    gaps: &'a Gaps,
+    /// Names offered as "did you mean" for unknown shader names: not reported unused.
+    suggested: Vec<String>,
     findings: Vec<Finding>,
     table: ShaderTable,
     named: Vec<Named>,
@@ -140,12 +178,19 @@ struct Builder<'a> {
 /// Builds `def`, resolving OBJ paths against `base_dir`.
 #[must_use]
 pub fn build(def: &SceneDef, base_dir: &Path) -> Built {
+    build_with_gaps(def, base_dir, &Gaps::default())
+}
+
+/// Builds `def`, the items of a file that did parse, with `gaps` saying what is missing.
+pub(crate) fn build_with_gaps(def: &SceneDef, base_dir: &Path, gaps: &Gaps) -> Built {
     let mut table = ShaderTable::new();
     let stand_in =
         factory::shader::single_color(&mut table, Vec3::ZERO).expect("black is a valid colour");
     let mut b = Builder {
         def,
         base_dir,
+        gaps,
+        suggested: Vec::new(),
         findings: Vec::new(),
         table,
         named: vec![Named::Unvisited; def.shaders.0.len()],
@@ -165,12 +210,12 @@ pub fn build(def: &SceneDef, base_dir: &Path) -> Built {
         .lights
         .iter()
         .enumerate()
-        .filter_map(|(i, l)| b.light(l, &root.field("lights").index(i)))
+        .filter_map(|(i, l)| b.light(l, &root.field("lights").index(gaps.light(i))))
         .collect();
     let mut objects = Vec::new();
     let mut imports = Vec::new();
     for (i, o) in def.objects.iter().enumerate() {
-        let path = root.field("objects").index(i);
+        let path = root.field("objects").index(gaps.object(i));
         if let ObjectDef::Spheres { file, shaders } = o {
             b.spheres(file, shaders, &path, &mut objects);
             continue;
@@ -186,18 +231,23 @@ pub fn build(def: &SceneDef, base_dir: &Path) -> Built {
         if b.named[i] == Named::Unvisited {
             let _ = b.resolve_name(name, &root.field("shaders").key(name), false);
         }
-        if !b.used[i] {
+        let excused = gaps.no_objects
+            || gaps.referenced.iter().any(|r| r == name)
+            || b.suggested.iter().any(|s| s == name);
+        if !b.used[i] && !excused {
             let mut f = Finding::warning(
                 "unused_shader",
                 root.field("shaders").key(name),
                 format!("shader `{name}` is defined but never used"),
             );
             f.at_key = true;
-            b.findings
-                .push(f.with_help("remove it, or refer to it from an object's `shader`"));
+            b.findings.push(
+                f.with_label("never used")
+                    .with_help("remove it, or refer to it from an object's `shader`"),
+            );
         }
     }
-    if let Some(camera) = &camera {
+    if let Some(camera) = camera.as_ref().filter(|_| !gaps.no_camera) {
         b.warn_behind_camera(camera, &objects);
     }
     b.warn_lights_inside(&lights, &objects);
@@ -312,6 +362,10 @@ impl Builder<'_> {
     fn resolve_name(&mut self, name: &str, referrer: &ScenePath, mark_used: bool) -> Resolved {
         let def = self.def;
         let Some(index) = def.shaders.0.iter().position(|(n, _)| n == name) else {
+            if self.gaps.no_shaders || self.gaps.broken_shaders.iter().any(|b| b == name) {
+                // Its definition failed to parse and was reported already.
+                return Resolved::Invalid(self.stand_in);
+            }
             let mut f = Finding::error(
                 ErrorKind::NotFound,
                 referrer.clone(),
@@ -321,6 +375,7 @@ impl Builder<'_> {
             let names: Vec<&str> = def.shaders.names().collect();
             if let Some(s) = nearest(name, names.iter().copied()) {
                 f = f.with_help(format!("did you mean `{s}`?"));
+                self.suggested.push(s.to_owned());
             }
             if names.is_empty() {
                 f.notes.push("the scene defines no shaders; add them under `shaders: { ... }` or write one in place".into());
@@ -513,9 +568,9 @@ impl Builder<'_> {
             Ok(import) => {
                 if scale <= 0.0 {
                     let what = if scale == 0.0 {
-                        "collapses it to a point"
+                        "collapses the mesh to a point"
                     } else {
-                        "mirrors it through the origin"
+                        "mirrors the mesh through the origin"
                     };
                     self.findings.push(
                         Finding::warning("nonpositive_scale", path.field("scale"), format!("mesh scale {} {what}", factory::num(scale)))
@@ -523,28 +578,37 @@ impl Builder<'_> {
                             .with_help("a scale <= 0 is legal, but usually a sign slip; use a positive scale to keep the mesh as modelled"),
                     );
                 }
-                if import.skipped_degenerate > 0 {
-                    let file_name = resolved
-                        .as_deref()
-                        .map(|p| p.display().to_string())
-                        .unwrap_or_default();
-                    self.findings.push(Finding::warning(
-                        "degenerate_triangles",
-                        path.field("file"),
-                        format!(
-                            "skipped {} of {} triangles in {file_name}: they have no area{}",
-                            import.skipped_degenerate,
-                            import.triangles,
-                            if scale == 0.0 { " at scale 0" } else { "" }
-                        ),
-                    ));
+                let file_name = file.as_option().cloned().unwrap_or_default();
+                // At scale 0 every triangle collapses, which the scale's warning says.
+                if import.skipped_degenerate > 0 && scale != 0.0 {
+                    let (n, total) = (import.skipped_degenerate, import.triangles);
+                    let (them, have, s) = if n == 1 {
+                        ("it", "has", "")
+                    } else {
+                        ("they", "have", "s")
+                    };
+                    self.findings.push(
+                        Finding::warning(
+                            "degenerate_triangles",
+                            path.field("file"),
+                            format!(
+                                "skipped {n} of {total} triangles in `{file_name}`: {them} {have} no area"
+                            ),
+                        )
+                        .with_label(format!("{n} degenerate triangle{s} skipped")),
+                    );
                 }
                 if import.mesh.is_empty() && import.skipped_degenerate == 0 {
-                    self.findings.push(Finding::warning(
-                        "empty_mesh",
-                        path.field("file"),
-                        "mesh has no triangles",
-                    ));
+                    self.findings.push(
+                        Finding::warning(
+                            "empty_mesh",
+                            path.field("file"),
+                            format!(
+                                "mesh has no triangles: `{file_name}` has no faces (`f` lines)"
+                            ),
+                        )
+                        .with_label("no triangles in this file"),
+                    );
                 }
                 (
                     Some(Object {
@@ -560,10 +624,7 @@ impl Builder<'_> {
                 } else {
                     None
                 };
-                let mut f = f.unwrap_or_else(|| Finding::from_factory(e, path));
-                if f.external.is_some() {
-                    f.notes.push(format!("imported by {path}"));
-                }
+                let f = f.unwrap_or_else(|| Finding::from_factory(e, path));
                 self.findings.push(f);
                 (None, resolved)
             }
@@ -603,11 +664,7 @@ impl Builder<'_> {
                 )
             })),
             Err(e) => {
-                let mut f = Finding::from_factory(e, path);
-                if f.external.is_some() {
-                    f.notes.push(format!("imported by {path}"));
-                }
-                self.findings.push(f);
+                self.findings.push(Finding::from_factory(e, path));
             }
         }
     }
@@ -631,6 +688,7 @@ impl Builder<'_> {
                             object.shape.kind_name()
                         ),
                     )
+                    .with_label("behind the camera")
                     .with_help("check its position, or the camera's position and look_at"),
                 );
             }
@@ -653,14 +711,18 @@ impl Builder<'_> {
                     _ => false,
                 };
                 if inside {
-                    self.findings.push(
-                        Finding::warning(
-                            "light_inside",
-                            lpath.field("position"),
-                            format!("light is inside the closed {} {opath}: it lights nothing outside it", object.shape.kind_name()),
-                        )
-                        .with_label("inside an object"),
-                    );
+                    let kind = object.shape.kind_name();
+                    let mut f = Finding::warning(
+                        "light_inside",
+                        lpath.field("position"),
+                        format!(
+                            "light is inside the closed {kind} {opath}: it lights nothing outside it"
+                        ),
+                    )
+                    .with_label(format!("inside {opath}"));
+                    f.related
+                        .push((opath.clone(), format!("the {kind} around the light")));
+                    self.findings.push(f);
                 }
             }
         }

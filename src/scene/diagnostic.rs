@@ -4,7 +4,7 @@
 //! Rendering goes through annotate-snippets, kept behind this module: the rest of ronray
 //! only knows [`Diagnostic`].
 
-use super::error::{Diagnostic, Severity};
+use super::error::{Diagnostic, Location, Related, Severity};
 use annotate_snippets::{AnnotationKind, Group, Level, Renderer, Snippet};
 
 /// Whether to colour the output.
@@ -24,6 +24,21 @@ fn title(d: &Diagnostic) -> String {
     }
 }
 
+/// The byte range of `loc`'s marked text within its line (never empty unless the line is).
+fn span_in_line(loc: &Location) -> std::ops::Range<usize> {
+    let text = loc.line_text.as_str();
+    // Columns count chars; annotate-snippets wants a byte range of the line.
+    let start = text
+        .char_indices()
+        .nth(loc.column.saturating_sub(1))
+        .map_or(text.len(), |(b, _)| b);
+    let end = text[start..]
+        .char_indices()
+        .nth(loc.len.max(1))
+        .map_or(text.len(), |(b, _)| start + b);
+    start..end.max(start)
+}
+
 /// `d` as rustc would print it, ending in a newline.
 #[must_use]
 pub fn render(d: &Diagnostic, style: Style) -> String {
@@ -37,31 +52,41 @@ pub fn render(d: &Diagnostic, style: Style) -> String {
     };
     let title = title(d);
     let mut group = Group::with_title(level.primary_title(title.as_str()).id(d.kind.as_str()));
+    // Related places on the primary line share its snippet; the others get their own
+    // (`::: file:line:column`), in the order given.
+    let same_line = |r: &&Related| {
+        d.location
+            .as_ref()
+            .is_some_and(|l| l.file == r.location.file && l.line == r.location.line)
+    };
     if let Some(loc) = &d.location {
-        let text = loc.line_text.as_str();
-        // Columns count chars; annotate-snippets wants a byte range of the line.
-        let start = text
-            .char_indices()
-            .nth(loc.column.saturating_sub(1))
-            .map_or(text.len(), |(b, _)| b);
-        let end = text[start..]
-            .char_indices()
-            .nth(loc.len)
-            .map_or(text.len(), |(b, _)| start + b);
-        let end = if end == start {
-            (start + 1).min(text.len().max(start))
-        } else {
-            end
-        };
-        let mut annotation = AnnotationKind::Primary.span(start..end.max(start));
+        let mut annotation = AnnotationKind::Primary.span(span_in_line(loc));
         if let Some(label) = &d.label {
             annotation = annotation.label(label.as_str());
         }
+        let mut snippet = Snippet::source(loc.line_text.as_str())
+            .line_start(loc.line)
+            .path(loc.file.as_str())
+            .annotation(annotation);
+        for r in d.related.iter().filter(same_line) {
+            snippet = snippet.annotation(
+                AnnotationKind::Context
+                    .span(span_in_line(&r.location))
+                    .label(r.label.as_str()),
+            );
+        }
+        group = group.element(snippet);
+    }
+    for r in d.related.iter().filter(|r| !same_line(r)) {
         group = group.element(
-            Snippet::source(text)
-                .line_start(loc.line)
-                .path(loc.file.as_str())
-                .annotation(annotation),
+            Snippet::source(r.location.line_text.as_str())
+                .line_start(r.location.line)
+                .path(r.location.file.as_str())
+                .annotation(
+                    AnnotationKind::Context
+                        .span(span_in_line(&r.location))
+                        .label(r.label.as_str()),
+                ),
         );
     }
     for note in &d.notes {
@@ -73,6 +98,17 @@ pub fn render(d: &Diagnostic, style: Style) -> String {
     let mut out = renderer.render(&[group]);
     out.push('\n');
     out
+}
+
+/// A title-only line, `error: text` (or `warning: text`), coloured like a diagnostic's.
+#[must_use]
+pub fn render_title(error: bool, text: &str, style: Style) -> String {
+    let renderer = match style {
+        Style::Plain => Renderer::plain(),
+        Style::Color => Renderer::styled(),
+    };
+    let level = if error { Level::ERROR } else { Level::WARNING };
+    renderer.render(&[Group::with_title(level.primary_title(text))])
 }
 
 /// `d` in the one-line form `file:line:column: error[kind]: message`.
@@ -91,22 +127,37 @@ pub fn render_short(d: &Diagnostic) -> String {
 }
 
 /// `d` as one line of JSON: severity, kind, message, file, line, column, path (and help,
-/// notes).
+/// notes, and the related places with their file, line, column and label).
 #[must_use]
 pub fn render_json(d: &Diagnostic) -> String {
+    /// The fields in the order the brief lists them.
+    #[derive(serde::Serialize)]
+    struct Line<'a> {
+        severity: Severity,
+        kind: &'a str,
+        message: &'a str,
+        file: Option<&'a str>,
+        line: Option<usize>,
+        column: Option<usize>,
+        path: Option<&'a str>,
+        help: Option<&'a str>,
+        notes: &'a [String],
+        related: &'a [Related],
+    }
     let loc = d.location.as_ref();
-    let value = serde_json::json!({
-        "severity": d.severity,
-        "kind": d.kind,
-        "message": d.message,
-        "file": loc.map(|l| l.file.as_str()),
-        "line": loc.map(|l| l.line),
-        "column": loc.map(|l| l.column),
-        "path": d.path,
-        "help": d.help,
-        "notes": d.notes,
-    });
-    let mut s = value.to_string();
+    let line = Line {
+        severity: d.severity,
+        kind: &d.kind,
+        message: &d.message,
+        file: loc.map(|l| l.file.as_str()),
+        line: loc.map(|l| l.line),
+        column: loc.map(|l| l.column),
+        path: d.path.as_deref(),
+        help: d.help.as_deref(),
+        notes: &d.notes,
+        related: &d.related,
+    };
+    let mut s = serde_json::to_string(&line).expect("a diagnostic serialises");
     s.push('\n');
     s
 }

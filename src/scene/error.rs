@@ -32,6 +32,17 @@ pub struct Location {
     pub line_text: String,
 }
 
+/// A second place a diagnostic points at: where a bracket was opened, the scene object that
+/// imported a broken OBJ file, the first definition of a name given twice.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Related {
+    /// The place.
+    #[serde(flatten)]
+    pub location: Location,
+    /// What is there, in a few words ("this `(` is never closed").
+    pub label: String,
+}
+
 /// One problem (or warning) found in a scene.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Diagnostic {
@@ -53,6 +64,8 @@ pub struct Diagnostic {
     pub help: Option<String>,
     /// Further context (which object imported an OBJ file, ...).
     pub notes: Vec<String>,
+    /// Other places worth showing, each with a label.
+    pub related: Vec<Related>,
     /// Byte offset in the scene file, for sorting in file order.
     #[serde(skip)]
     pub order: usize,
@@ -71,6 +84,7 @@ impl Diagnostic {
             label: None,
             help: None,
             notes: Vec::new(),
+            related: Vec::new(),
             order: usize::MAX,
         }
     }
@@ -112,6 +126,16 @@ impl Diagnostic {
     #[must_use]
     pub fn with_note(mut self, note: impl Into<String>) -> Self {
         self.notes.push(note.into());
+        self
+    }
+
+    /// With a second place to show.
+    #[must_use]
+    pub fn with_related(mut self, location: Location, label: impl Into<String>) -> Self {
+        self.related.push(Related {
+            location,
+            label: label.into(),
+        });
         self
     }
 

@@ -1,7 +1,7 @@
 //! Reading a scene file: bytes -> text -> RON -> format types -> built scene, with every
 //! problem turned into a located [`Diagnostic`].
 
-use super::build::{Finding, build};
+use super::build::{Finding, build, build_with_gaps};
 use super::error::{Diagnostic, Location, SceneError, Severity, kind_code};
 use super::format::SceneDef;
 use super::outline::{Node, Outline};
@@ -69,18 +69,26 @@ pub fn load(path: &Path) -> Result<Loaded, SceneError> {
 /// As [`load`].
 pub fn load_str(source: SourceText, base_dir: &Path) -> Result<Loaded, SceneError> {
     let outline = OnceCell::new();
-    let def: SceneDef = match ron::from_str(source.text()) {
-        Ok(def) => def,
-        Err(e) => {
-            let diagnostics = ron_error::diagnose(&source, e, &outline);
-            return Err(SceneError { diagnostics });
-        }
-    };
-    let built = build(&def, base_dir);
     let locator = Locator {
         source: &source,
         outline: &outline,
     };
+    let def: SceneDef = match ron::from_str(source.text()) {
+        Ok(def) => def,
+        Err(e) => {
+            // Report what could not be read, and check what could (the items that did
+            // parse) as if it were the whole scene.
+            let diagnosis = ron_error::diagnose(&source, &e, &outline);
+            let mut diagnostics = diagnosis.diagnostics;
+            if let Some((partial, gaps)) = diagnosis.partial {
+                let built = build_with_gaps(&partial, base_dir, &gaps);
+                diagnostics.extend(built.findings.into_iter().map(|f| locator.diagnostic(f)));
+            }
+            sort_in_file_order(&mut diagnostics);
+            return Err(SceneError { diagnostics });
+        }
+    };
+    let built = build(&def, base_dir);
     let mut diagnostics: Vec<Diagnostic> = built
         .findings
         .into_iter()
@@ -133,6 +141,15 @@ impl Locator<'_> {
                     return Some((entry.key.span.start, entry.key.span.end));
                 }
             }
+            // An item (`objects[2]`, `shaders.floor`) is marked at its name, not whole.
+            if node.name_span().is_some()
+                && matches!(
+                    path.segments().last(),
+                    Some(super::path::Segment::Index(_) | super::path::Segment::Key(_))
+                )
+            {
+                return Some(item_head(node));
+            }
             return Some((node.span.start, node.span.end));
         }
         // The value is absent: point at the name of the item that lacks it.
@@ -153,6 +170,18 @@ impl Locator<'_> {
         if let Some((start, _)) = span {
             d.order = start;
         }
+        // A value the scene leaves out is marked at its item's name: say which.
+        if d.label.is_none()
+            && let Some(super::path::Segment::Field(name)) = f.path.segments().last()
+            && self.outline().is_some_and(|o| o.lookup(&f.path).is_none())
+        {
+            d.label = Some(format!("`{name}` is missing"));
+        }
+        for (path, label) in &f.related {
+            if let Some((s, e)) = self.node_span(path, false) {
+                d = d.with_related(self.location_of_span(s, e), label.clone());
+            }
+        }
         match f.external {
             Some(ext) => {
                 d.location = Some(Location {
@@ -162,11 +191,16 @@ impl Locator<'_> {
                     len: ext.len,
                     line_text: ext.line_text,
                 });
+                // Show the scene object that imported the file, too.
                 if let Some((start, end)) = span {
+                    let item = f.path.segments().iter().take(2).cloned();
+                    let item = item.fold(ScenePath::root(), |p, s| match s {
+                        super::path::Segment::Field(n) => p.field(&n),
+                        super::path::Segment::Index(i) => p.index(i),
+                        super::path::Segment::Key(k) => p.key(&k),
+                    });
                     let l = self.location_of_span(start, end);
-                    if let Some(note) = d.notes.iter_mut().find(|n| n.starts_with("imported by ")) {
-                        *note = format!("{note}, at {}:{}:{}", l.file, l.line, l.column);
-                    }
+                    d = d.with_related(l, format!("imported by `{item}`"));
                 }
             }
             None => d.location = span.map(|(s, e)| self.location_of_span(s, e)),

@@ -102,6 +102,17 @@ pub struct OutlineError {
     pub offset: usize,
     /// A lower-case sentence saying what was expected and what was found.
     pub message: String,
+    /// The brackets still open where the error was found, outermost first.
+    pub open: Vec<OpenBracket>,
+}
+
+/// A bracket that was open when an [`OutlineError`] was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OpenBracket {
+    /// Where its value starts: at the name of `Sphere(`, else at the bracket.
+    pub start: usize,
+    /// Byte offset of the bracket itself.
+    pub bracket: usize,
 }
 
 impl fmt::Display for OutlineError {
@@ -475,6 +486,7 @@ impl<'a> Parser<'a> {
         OutlineError {
             offset,
             message: message.into(),
+            open: Vec::new(),
         }
     }
 
@@ -663,6 +675,20 @@ impl<'a> Parser<'a> {
     /// the parser's own stack use does not grow with the nesting of the input.
     fn document_value(&mut self) -> PResult<Node> {
         let mut stack: Vec<Frame> = Vec::new();
+        self.values(&mut stack).map_err(|mut e| {
+            e.open = stack
+                .iter()
+                .map(|f| OpenBracket {
+                    start: f.start,
+                    bracket: f.open,
+                })
+                .collect();
+            e
+        })
+    }
+
+    /// The loop of [`Parser::document_value`], with the open brackets on `stack`.
+    fn values(&mut self, stack: &mut Vec<Frame>) -> PResult<Node> {
         loop {
             // At the start of a value.
             let mut done = match self.value_start()? {
@@ -676,10 +702,13 @@ impl<'a> Parser<'a> {
                             ),
                         ));
                     }
-                    let mut frame = self.open(start, name)?;
-                    let closed = !self.element_prelude(&mut frame)?;
+                    let frame = self.open(start, name)?;
                     stack.push(frame);
-                    closed.then(|| self.close(&mut stack))
+                    let Some(frame) = stack.last_mut() else {
+                        continue;
+                    };
+                    let closed = !self.element_prelude(frame)?;
+                    closed.then(|| self.close(stack))
                 }
             };
             // Hand finished values to their containers until one wants another value.
@@ -688,7 +717,7 @@ impl<'a> Parser<'a> {
                     return Ok(node);
                 };
                 if self.accept(frame, node, text)? {
-                    done = Some(self.close(&mut stack));
+                    done = Some(self.close(stack));
                 }
             }
         }
