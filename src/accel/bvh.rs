@@ -42,6 +42,10 @@ pub const MAX_LEAF: usize = 4;
 /// orders of magnitude) and traversal keeps one pending node per level.
 pub const MAX_DEPTH: usize = 64;
 
+/// The deepest any tree gets: past [`MAX_DEPTH`] a node becomes a leaf, unless it holds
+/// more items than a leaf can count (65,535), which halving settles within 16 more levels.
+pub const DEPTH_BOUND: usize = MAX_DEPTH + 16;
+
 /// One node: its box, and either its items (`count > 0`: `offset` is the first item in
 /// [`Bvh::items`]) or its children (`count == 0`: the first child is the next node,
 /// `offset` is the second; `axis` is the split axis).
@@ -226,7 +230,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return t_max;
         }
-        let mut stack = [0u32; MAX_DEPTH + 2];
+        let mut stack = [0u32; DEPTH_BOUND + 2];
         let mut top = 0usize;
         let mut current = 0usize;
         loop {
@@ -273,7 +277,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return false;
         }
-        let mut stack = [0u32; MAX_DEPTH + 2];
+        let mut stack = [0u32; DEPTH_BOUND + 2];
         let mut top = 0usize;
         let mut current = 0usize;
         loop {

@@ -6,7 +6,7 @@
 //! tests describe); this one is derived from it and visits the same leaves, so a ray finds
 //! exactly the same nearest hit through either.
 
-use super::bvh::{Bvh, MAX_DEPTH};
+use super::bvh::{Bvh, DEPTH_BOUND};
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::gamma;
 use crate::geom::{Aabb, RayQuery};
@@ -30,8 +30,8 @@ pub struct Node4 {
 const EMPTY: u16 = u16::MAX;
 
 /// The deepest a traversal stack gets: three pending children per level of a tree whose
-/// depth is capped at [`MAX_DEPTH`] (collapsing never deepens a tree), and a margin.
-pub const STACK_SIZE: usize = 3 * MAX_DEPTH + 4;
+/// depth is at most [`DEPTH_BOUND`] (collapsing never deepens a tree), and a margin.
+pub const STACK_SIZE: usize = 3 * DEPTH_BOUND + 4;
 
 /// A pending child on the traversal stack.
 #[derive(Debug, Clone, Copy, Default)]

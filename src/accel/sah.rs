@@ -1,241 +1,281 @@
 //! A binned surface-area-heuristic BVH builder (Wald 2007; pbrt-v4's `BVHAggregate` with
 //! `SplitMethod::SAH`), the default for rendering.
 //!
-//! Items are binned by their box centroids into 16 bins along each axis; the split with
-//! the lowest estimated cost `C_trav + sum(area(child) / area(node) * n(child)) * C_isect`
-//! wins, unless making a leaf is cheaper. Subtrees of more than a few thousand items are
-//! built in parallel (rayon), and the result is flattened depth-first so that the first
-//! child of a node directly follows it.
+//! Items are binned by their box centroids into 16 bins on all three axes in one pass; the
+//! split with the lowest estimated cost `C_trav + sum(area(child) / area(node) * n(child))`
+//! (in units of one item test) wins, unless a leaf is cheaper. The partition computes the
+//! children's boxes as it goes, so no pass over the items is spent on bounds. Subtrees of
+//! more than a few thousand items are built on both cores (rayon), each into its own node
+//! array, joined depth-first so that the first child of a node directly follows it.
 
 use super::bvh::{MAX_DEPTH, Node};
 use crate::geom::Aabb;
-use glam::Vec3;
+use glam::{UVec4, Vec4};
 
 /// The most items a leaf may hold (leaves may be larger only at the depth limit or when
 /// all centroids coincide).
-pub const MAX_LEAF: usize = 8;
+pub const MAX_LEAF: usize = 4;
 /// The cost of visiting a node, relative to intersecting one item.
 pub const TRAVERSAL_COST: f32 = 1.0;
 const BINS: usize = 16;
 /// Subtrees at least this large are built on another thread.
-const PARALLEL_THRESHOLD: usize = 4096;
+const PARALLEL_THRESHOLD: usize = 8192;
 
+/// An item's box, with its index in the `w` lane of `lo` (as bits: below 2^31 they never
+/// form a NaN, and `w` takes no part in any comparison).
 #[derive(Debug, Clone, Copy)]
 struct Item {
-    bounds: Aabb,
-    centroid: Vec3,
-    index: u32,
+    lo: Vec4,
+    hi: Vec4,
 }
 
-enum Tree {
-    Leaf {
-        bounds: Aabb,
-        first: usize,
-        count: usize,
-    },
-    Inner {
-        bounds: Aabb,
-        axis: u8,
-        children: Box<(Tree, Tree)>,
-    },
+impl Item {
+    #[inline]
+    fn index(&self) -> u32 {
+        self.lo.w.to_bits()
+    }
+
+    /// Twice the centroid (the factor cancels in binning).
+    #[inline]
+    fn centroid2(&self) -> Vec4 {
+        self.lo + self.hi
+    }
+}
+
+/// Running bounds: of boxes (`lo`, `hi`) and of doubled centroids (`clo`, `chi`).
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    lo: Vec4,
+    hi: Vec4,
+    clo: Vec4,
+    chi: Vec4,
+}
+
+impl Bounds {
+    const EMPTY: Bounds = Bounds {
+        lo: Vec4::INFINITY,
+        hi: Vec4::NEG_INFINITY,
+        clo: Vec4::INFINITY,
+        chi: Vec4::NEG_INFINITY,
+    };
+
+    #[inline]
+    fn grow(&mut self, item: &Item) {
+        self.lo = self.lo.min(item.lo);
+        self.hi = self.hi.max(item.hi);
+        let c = item.centroid2();
+        self.clo = self.clo.min(c);
+        self.chi = self.chi.max(c);
+    }
+
+    fn aabb(&self) -> Aabb {
+        Aabb::new(self.lo.truncate(), self.hi.truncate())
+    }
+}
+
+fn area(lo: Vec4, hi: Vec4) -> f32 {
+    let e = (hi - lo).truncate();
+    if e.min_element() < 0.0 {
+        return 0.0;
+    }
+    2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
 }
 
 /// Builds the flattened nodes and the item order for items with boxes `bounds`.
-pub(crate) fn build(bounds: &[Aabb]) -> (Vec<Node>, Vec<u32>) {
-    let mut items: Vec<Item> = bounds
+pub(crate) fn build(boxes: &[Aabb]) -> (Vec<Node>, Vec<u32>) {
+    assert!(boxes.len() < (1 << 31), "too many items for one BVH");
+    let mut items: Vec<Item> = boxes
         .iter()
         .enumerate()
         .map(|(i, b)| Item {
-            bounds: *b,
-            centroid: b.centroid(),
-            index: i as u32,
+            lo: b.min.extend(f32::from_bits(i as u32)),
+            hi: b.max.extend(0.0),
         })
         .collect();
     if items.is_empty() {
         return (Vec::new(), Vec::new());
     }
-    let tree = build_tree(&mut items, 0, 0);
-    let mut nodes = Vec::with_capacity(2 * items.len() / 2 + 1);
-    flatten(&tree, &mut nodes);
-    (nodes, items.iter().map(|i| i.index).collect())
-}
-
-fn flatten(tree: &Tree, nodes: &mut Vec<Node>) -> usize {
-    let index = nodes.len();
-    match tree {
-        Tree::Leaf {
-            bounds,
-            first,
-            count,
-        } => nodes.push(Node::leaf(*bounds, *first as u32, *count as u16)),
-        Tree::Inner {
-            bounds,
-            axis,
-            children,
-        } => {
-            nodes.push(Node::leaf(*bounds, 0, 0)); // placeholder
-            flatten(&children.0, nodes);
-            let second = flatten(&children.1, nodes);
-            nodes[index] = Node::inner(*bounds, second as u32, *axis);
-        }
+    let mut all = Bounds::EMPTY;
+    for item in &items {
+        all.grow(item);
     }
-    index
+    let nodes = build_subtree(&mut items, 0, &all, 0);
+    let order = items.iter().map(Item::index).collect();
+    (nodes, order)
 }
 
-#[derive(Clone, Copy)]
-struct Bin {
-    bounds: Aabb,
-    count: usize,
+/// Builds the subtree over `items` (which start at position `first` of the final order)
+/// into a node array of its own, root first.
+fn build_subtree(items: &mut [Item], first: usize, bounds: &Bounds, depth: usize) -> Vec<Node> {
+    let mut nodes = Vec::with_capacity(items.len() / 2 + 1);
+    build_into(items, first, bounds, depth, &mut nodes);
+    nodes
 }
 
-fn build_tree(items: &mut [Item], first: usize, depth: usize) -> Tree {
-    let bounds = items.iter().fold(Aabb::EMPTY, |b, i| b.union(i.bounds));
-    let n = items.len();
-    let leaf = Tree::Leaf {
-        bounds,
-        first,
-        count: n,
-    };
-    let fits = n <= u16::MAX as usize;
-    if fits && (n <= 2 || depth >= MAX_DEPTH) {
-        return leaf;
-    }
-    let centroids = items
-        .iter()
-        .fold(Aabb::EMPTY, |b, i| b.union_point(i.centroid));
-    let extent = centroids.extent();
-    let axis = extent.max_position();
-    let mid = if extent[axis] > 0.0 && extent[axis].is_finite() {
-        match best_split(items, &centroids, &bounds) {
-            Some((split_axis, bin, cost)) => {
-                let leaf_cost = n as f32;
-                if n <= MAX_LEAF && leaf_cost <= cost {
-                    return leaf;
-                }
-                let lo = centroids.min[split_axis];
-                let scale = BINS as f32 / centroids.extent()[split_axis];
-                let mid = partition(items, |i| bin_of(i.centroid[split_axis], lo, scale) <= bin);
-                if mid == 0 || mid == n {
-                    n / 2
-                } else {
-                    return split(items, mid, first, depth, bounds, split_axis);
-                }
-            }
-            None => n / 2,
-        }
-    } else {
-        // All centroids coincide: no split can separate them.
-        if n <= MAX_LEAF || fits && n <= 64 {
-            return leaf;
-        }
-        n / 2
-    };
-    split(items, mid, first, depth, bounds, axis)
-}
-
-fn split(
+fn build_into(
     items: &mut [Item],
-    mid: usize,
     first: usize,
+    bounds: &Bounds,
     depth: usize,
-    bounds: Aabb,
-    axis: usize,
-) -> Tree {
+    nodes: &mut Vec<Node>,
+) {
     let n = items.len();
-    let (lo, hi) = items.split_at_mut(mid);
-    let (a, b) = if n >= PARALLEL_THRESHOLD {
-        rayon::join(
-            || build_tree(lo, first, depth + 1),
-            || build_tree(hi, first + mid, depth + 1),
-        )
-    } else {
-        (
-            build_tree(lo, first, depth + 1),
-            build_tree(hi, first + mid, depth + 1),
-        )
+    let node_box = bounds.aabb();
+    let leaf = |nodes: &mut Vec<Node>| nodes.push(Node::leaf(node_box, first as u32, n as u16));
+    let fits = n <= u16::MAX as usize;
+    if fits && (n <= 1 || depth >= MAX_DEPTH) {
+        return leaf(nodes);
+    }
+    let split = best_split(items, bounds);
+    let (axis, mid) = match split {
+        Some(s) if !(n <= MAX_LEAF && n as f32 <= s.cost) => (s.axis, s.partition(items)),
+        // A leaf is cheaper, if it may be one.
+        Some(_) => return leaf(nodes),
+        // All centroids coincide: nothing separates the items.
+        None if fits && n <= 64 => return leaf(nodes),
+        None => ((bounds.chi - bounds.clo).truncate().max_position(), n / 2),
     };
-    Tree::Inner {
-        bounds,
-        axis: axis as u8,
-        children: Box::new((a, b)),
+    let (lo_items, hi_items) = items.split_at_mut(mid);
+    let (mut left, mut right) = (Bounds::EMPTY, Bounds::EMPTY);
+    for item in lo_items.iter() {
+        left.grow(item);
+    }
+    for item in hi_items.iter() {
+        right.grow(item);
+    }
+    let index = nodes.len();
+    nodes.push(Node::leaf(node_box, 0, 0)); // placeholder, replaced below
+    if n >= PARALLEL_THRESHOLD {
+        let (a, b) = rayon::join(
+            || build_subtree(lo_items, first, &left, depth + 1),
+            || build_subtree(hi_items, first + mid, &right, depth + 1),
+        );
+        let base = nodes.len();
+        append_shifted(nodes, a, base);
+        let second = nodes.len();
+        append_shifted(nodes, b, second);
+        nodes[index] = Node::inner(node_box, second as u32, axis as u8);
+    } else {
+        build_into(lo_items, first, &left, depth + 1, nodes);
+        let second = nodes.len();
+        build_into(hi_items, first + mid, &right, depth + 1, nodes);
+        nodes[index] = Node::inner(node_box, second as u32, axis as u8);
     }
 }
 
-#[inline]
-fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
-    (((c - lo) * scale) as usize).min(BINS - 1)
+/// Appends a subtree built on its own, renumbering its child links by `base`.
+fn append_shifted(nodes: &mut Vec<Node>, subtree: Vec<Node>, base: usize) {
+    nodes.extend(subtree.into_iter().map(|mut n| {
+        if !n.is_leaf() {
+            n.offset += base as u32;
+        }
+        n
+    }));
 }
 
-/// The axis and bin boundary (items in bins `<= bin` go left) of the cheapest split, and
-/// its cost in units of one item intersection.
-fn best_split(items: &[Item], centroids: &Aabb, bounds: &Aabb) -> Option<(usize, usize, f32)> {
-    let area = bounds.surface_area();
-    let mut best: Option<(usize, usize, f32)> = None;
+/// A chosen split: items whose centroid falls in bins `<= bin` on `axis` go left.
+struct Split {
+    axis: usize,
+    bin: u32,
+    lo: Vec4,
+    scale: Vec4,
+    cost: f32,
+}
+
+impl Split {
+    /// The same binning as [`best_split`], so each item goes where it was counted.
+    #[inline]
+    fn goes_left(&self, item: &Item) -> bool {
+        let b = ((item.centroid2() - self.lo) * self.scale)
+            .as_uvec4()
+            .min(UVec4::splat(BINS as u32 - 1));
+        b[self.axis] <= self.bin
+    }
+
+    /// Moves the left items to the front; returns how many there are.
+    fn partition(&self, items: &mut [Item]) -> usize {
+        let (mut i, mut j) = (0, items.len());
+        while i < j {
+            if self.goes_left(&items[i]) {
+                i += 1;
+            } else {
+                j -= 1;
+                items.swap(i, j);
+            }
+        }
+        i
+    }
+}
+
+/// The cheapest split over the three axes, if the centroids spread on any axis.
+fn best_split(items: &[Item], bounds: &Bounds) -> Option<Split> {
+    let extent = bounds.chi - bounds.clo;
+    let lo = bounds.clo;
+    // Axes without extent bin everything into bin 0 and are skipped below.
+    let scale = Vec4::select(
+        extent.cmpgt(Vec4::ZERO),
+        Vec4::splat(BINS as f32) / extent,
+        Vec4::ZERO,
+    );
+    let last = UVec4::splat(BINS as u32 - 1);
+    let mut bin_lo = [[Vec4::INFINITY; BINS]; 3];
+    let mut bin_hi = [[Vec4::NEG_INFINITY; BINS]; 3];
+    let mut bin_count = [[0u32; BINS]; 3];
+    for item in items {
+        // One conversion for all three axes; `as` saturates (NaN and negatives give 0).
+        let b = ((item.centroid2() - lo) * scale).as_uvec4().min(last);
+        for axis in 0..3 {
+            let k = b[axis] as usize;
+            bin_lo[axis][k] = bin_lo[axis][k].min(item.lo);
+            bin_hi[axis][k] = bin_hi[axis][k].max(item.hi);
+            bin_count[axis][k] += 1;
+        }
+    }
+    let node_area = area(bounds.lo, bounds.hi).max(f32::MIN_POSITIVE);
+    let mut best: Option<Split> = None;
     for axis in 0..3 {
-        let extent = centroids.extent()[axis];
-        if extent.is_nan() || extent <= 0.0 {
+        if scale[axis] == 0.0 || !scale[axis].is_finite() {
             continue;
         }
-        let lo = centroids.min[axis];
-        let scale = BINS as f32 / extent;
-        let mut bins = [Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        }; BINS];
-        for i in items {
-            let b = &mut bins[bin_of(i.centroid[axis], lo, scale)];
-            b.count += 1;
-            b.bounds = b.bounds.union(i.bounds);
-        }
-        // Sweep from the right to get the area and count of every right side.
-        let mut right_area = [0f32; BINS];
-        let mut right_count = [0usize; BINS];
-        let mut acc = Aabb::EMPTY;
-        let mut count = 0;
+        let (blo, bhi, bcount) = (&bin_lo[axis], &bin_hi[axis], &bin_count[axis]);
+        // Sweep from the right for the area and count of every right side.
+        let mut right = [(0f32, 0u32); BINS];
+        let (mut rlo, mut rhi, mut rcount) = (Vec4::INFINITY, Vec4::NEG_INFINITY, 0);
         for k in (1..BINS).rev() {
-            acc = acc.union(bins[k].bounds);
-            count += bins[k].count;
-            right_area[k] = acc.surface_area();
-            right_count[k] = count;
+            rlo = rlo.min(blo[k]);
+            rhi = rhi.max(bhi[k]);
+            rcount += bcount[k];
+            right[k] = (area(rlo, rhi), rcount);
         }
-        let mut acc = Aabb::EMPTY;
-        let mut count = 0;
+        let (mut llo, mut lhi, mut lcount) = (Vec4::INFINITY, Vec4::NEG_INFINITY, 0);
         for k in 0..BINS - 1 {
-            acc = acc.union(bins[k].bounds);
-            count += bins[k].count;
-            if count == 0 || right_count[k + 1] == 0 {
+            llo = llo.min(blo[k]);
+            lhi = lhi.max(bhi[k]);
+            lcount += bcount[k];
+            let (r_area, r_count) = right[k + 1];
+            if lcount == 0 || r_count == 0 {
                 continue;
             }
             let cost = TRAVERSAL_COST
-                + (acc.surface_area() * count as f32
-                    + right_area[k + 1] * right_count[k + 1] as f32)
-                    / area.max(f32::MIN_POSITIVE);
-            if best.is_none_or(|(_, _, c)| cost < c) {
-                best = Some((axis, k, cost));
+                + (area(llo, lhi) * lcount as f32 + r_area * r_count as f32) / node_area;
+            if best.as_ref().is_none_or(|b| cost < b.cost) {
+                best = Some(Split {
+                    axis,
+                    bin: k as u32,
+                    lo,
+                    scale,
+                    cost,
+                });
             }
         }
     }
     best
 }
 
-/// Moves the items satisfying `left` to the front; returns how many there are.
-fn partition(items: &mut [Item], left: impl Fn(&Item) -> bool) -> usize {
-    let mut i = 0;
-    let mut j = items.len();
-    while i < j {
-        if left(&items[i]) {
-            i += 1;
-        } else {
-            j -= 1;
-            items.swap(i, j);
-        }
-    }
-    i
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     fn boxes(n: usize) -> Vec<Aabb> {
         (0..n)
@@ -248,7 +288,7 @@ mod tests {
 
     #[test]
     fn every_item_lands_in_exactly_one_leaf() {
-        for n in [1, 2, 3, 9, 100, 5000] {
+        for n in [1, 2, 3, 9, 100, 5000, 20_000] {
             let b = boxes(n);
             let (nodes, items) = build(&b);
             let mut seen = items.clone();
@@ -264,12 +304,17 @@ mod tests {
     }
 
     #[test]
-    fn node_boxes_contain_their_items() {
-        let b = boxes(3000);
+    fn node_boxes_contain_their_children_and_items() {
+        let b = boxes(20_000);
         let (nodes, items) = build(&b);
-        for n in nodes.iter().filter(|n| n.is_leaf()) {
-            for &i in &items[n.offset as usize..(n.offset + u32::from(n.count)) as usize] {
-                assert_eq!(n.bounds.union(b[i as usize]), n.bounds);
+        for (i, n) in nodes.iter().enumerate() {
+            if n.is_leaf() {
+                for &k in &items[n.offset as usize..(n.offset + u32::from(n.count)) as usize] {
+                    assert_eq!(n.bounds.union(b[k as usize]), n.bounds);
+                }
+            } else {
+                let (a, c) = (nodes[i + 1].bounds, nodes[n.offset as usize].bounds);
+                assert_eq!(a.union(c), n.bounds, "node {i}");
             }
         }
     }

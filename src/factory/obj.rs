@@ -1,20 +1,22 @@
-//! Importing Wavefront OBJ meshes (contracts.md, "OBJ files"), through `tobj`.
+//! Importing Wavefront OBJ meshes (contracts.md, "OBJ files").
 //!
-//! Only `v` and `f` lines count; every other keyword and comment is ignored, so the text is
-//! filtered to those two before tobj sees it (tobj would otherwise refuse a malformed `vt`
-//! line that the spec says to ignore). Polygons of more than three vertices are
-//! triangulated as fans. Each vertex becomes `p * scale + offset`, scale first, per
-//! component. Triangles without area are skipped and counted.
+//! Only `v` and `f` lines count; every other keyword and comment is ignored. Faces may
+//! refer to vertices by 1-based or negative (relative) index, and polygons of more than
+//! three vertices are triangulated as fans. Each vertex becomes `p * scale + offset`,
+//! scale first, per component. Triangles without area are skipped and counted. Every
+//! problem is reported with the OBJ file's line and column.
 //!
-//! tobj's errors say what went wrong but not where, so when it refuses a file the importer
-//! scans the text itself to find the line and column and to say what it found there.
+//! The reader is ronray's own rather than `tobj`'s: tobj takes 0.47 s for the benchmark's
+//! 1M-triangle mesh on the project machine (a `String` and hash-map lookups per line and
+//! corner) and its errors carry no position, while this reader parses chunks of lines on
+//! every core and knows where it is. `tobj` stays as the test oracle: a property test
+//! checks that both read the same triangles from the same files.
 
 use super::{FactoryError, FileLocation, num, vec3};
 use crate::error::ErrorKind;
 use crate::geom::{Mesh, Triangle};
 use crate::shade::ShaderId;
 use glam::Vec3;
-use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 /// What the scene gives an OBJ import.
@@ -110,18 +112,8 @@ fn read(path: &Path, as_written: Option<&str>) -> Result<Vec<u8>, FactoryError> 
     })
 }
 
-/// Keeps the `v` and `f` lines and blanks every other one (so line numbers stay the same).
-fn filter_v_and_f(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for line in text.split_inclusive('\n') {
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") | Some("f") => out.push_str(line),
-            _ => out.push('\n'),
-        }
-    }
-    out
-}
+/// Files smaller than this are parsed on one thread (splitting costs more than it saves).
+const PARALLEL_BYTES: usize = 1 << 20;
 
 /// Parses OBJ `bytes` read from `path` into a mesh.
 ///
@@ -136,71 +128,340 @@ pub fn parse(
 ) -> Result<ObjImport, FactoryError> {
     let text = match std::str::from_utf8(bytes) {
         Ok(t) => t,
-        Err(e) => {
-            let valid = &bytes[..e.valid_up_to()];
-            let line = valid.iter().filter(|&&b| b == b'\n').count() + 1;
-            let line_start = valid.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-            let prefix = String::from_utf8_lossy(&bytes[line_start..e.valid_up_to()]);
-            let end = bytes[line_start..]
-                .iter()
-                .position(|&b| b == b'\n')
-                .map_or(bytes.len(), |i| line_start + i);
-            return Err(located(
-                path,
-                line,
-                prefix.chars().count() + 1,
-                1,
-                String::from_utf8_lossy(&bytes[line_start..end]).into_owned(),
-                "OBJ file is not valid UTF-8 text".into(),
-                "invalid byte",
-            ));
-        }
+        Err(e) => return Err(not_utf8(path, bytes, e.valid_up_to())),
     };
-    let filtered = filter_v_and_f(text);
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        ignore_points: true,
-        ignore_lines: true,
-        ..Default::default()
-    };
-    let loaded = tobj::load_obj_buf(&mut Cursor::new(filtered.as_bytes()), &options, |_| {
-        Ok((Vec::new(), Default::default()))
+    let chunks = split_lines(text);
+    // Pass 1: vertices per chunk, so that pass 2 can resolve relative indices and check
+    // every index against the file's vertex count.
+    let counts: Vec<usize> = map_chunks(&chunks, |c| count_vertices(c.text));
+    let total: usize = counts.iter().sum();
+    let mut first_vertex = Vec::with_capacity(chunks.len());
+    let mut acc = 0;
+    for c in &counts {
+        first_vertex.push(acc);
+        acc += c;
+    }
+    // Pass 2: parse, transform, triangulate.
+    let parsed: Vec<Result<Parsed, LineError>> = map_chunks_indexed(&chunks, |i, c| {
+        parse_chunk(c.text, first_vertex[i], total, scale, offset)
     });
-    let models = match loaded {
-        Ok((models, _materials)) => models,
-        Err(e) => return Err(locate_error(path, text, e)),
-    };
-    let mut triangles = Vec::new();
-    let mut total = 0usize;
-    for model in &models {
-        let m = &model.mesh;
-        for face in m.indices.chunks_exact(3) {
-            total += 1;
-            let corner = |i: u32| {
-                let i = i as usize * 3;
-                Vec3::new(m.positions[i], m.positions[i + 1], m.positions[i + 2]) * scale + offset
-            };
-            let tri = Triangle::new(corner(face[0]), corner(face[1]), corner(face[2]));
-            if !(tri.a.is_finite() && tri.b.is_finite() && tri.c.is_finite()) {
-                return Err(locate_non_finite(path, text, scale, offset));
+    let mut vertices = Vec::with_capacity(total);
+    let mut faces = Vec::new();
+    for (chunk, result) in chunks.iter().zip(parsed) {
+        match result {
+            Ok(p) => {
+                vertices.extend(p.vertices);
+                faces.extend(p.faces);
             }
-            if !tri.is_degenerate() {
-                triangles.push(tri);
-            }
+            Err(e) => return Err(e.locate(path, text, chunk.first_line)),
         }
     }
-    let vertices = text
-        .lines()
-        .filter(|l| l.split_whitespace().next() == Some("v"))
-        .count();
-    let skipped_degenerate = total - triangles.len();
+    let triangles: Vec<Triangle> = faces
+        .iter()
+        .map(|f| {
+            Triangle::new(
+                vertices[f[0] as usize],
+                vertices[f[1] as usize],
+                vertices[f[2] as usize],
+            )
+        })
+        .filter(|t| !t.is_degenerate())
+        .collect();
+    let skipped_degenerate = faces.len() - triangles.len();
     Ok(ObjImport {
         mesh: Mesh::new(triangles),
         shader,
-        vertices,
-        triangles: total,
+        vertices: total,
+        triangles: faces.len(),
         skipped_degenerate,
     })
+}
+
+fn not_utf8(path: &Path, bytes: &[u8], valid: usize) -> FactoryError {
+    let before = &bytes[..valid];
+    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+    let line_start = before
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map_or(0, |i| i + 1);
+    let prefix = String::from_utf8_lossy(&bytes[line_start..valid]);
+    let end = bytes[line_start..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(bytes.len(), |i| line_start + i);
+    located(
+        path,
+        line,
+        prefix.chars().count() + 1,
+        1,
+        String::from_utf8_lossy(&bytes[line_start..end]).into_owned(),
+        "OBJ file is not valid UTF-8 text".into(),
+        "invalid byte",
+    )
+}
+
+/// A run of whole lines of the file.
+struct Chunk<'a> {
+    text: &'a str,
+    /// 1-based number of its first line.
+    first_line: usize,
+}
+
+/// Cuts the text into runs of whole lines, about one per thread (and a few more for
+/// balance); one run for small files.
+fn split_lines(text: &str) -> Vec<Chunk<'_>> {
+    let pieces = if text.len() < PARALLEL_BYTES {
+        1
+    } else {
+        4 * rayon::current_num_threads()
+    };
+    let target = text.len() / pieces + 1;
+    let mut chunks = Vec::with_capacity(pieces);
+    let mut start = 0;
+    let mut line = 1;
+    let bytes = text.as_bytes();
+    while start < text.len() {
+        let mut end = (start + target).min(text.len());
+        while end < text.len() && bytes[end - 1] != b'\n' {
+            end += 1;
+        }
+        let piece = &text[start..end];
+        chunks.push(Chunk {
+            text: piece,
+            first_line: line,
+        });
+        line += piece.bytes().filter(|&b| b == b'\n').count();
+        start = end;
+    }
+    chunks
+}
+
+fn map_chunks<T: Send>(chunks: &[Chunk<'_>], f: impl Fn(&Chunk<'_>) -> T + Sync + Send) -> Vec<T> {
+    use rayon::prelude::*;
+    if chunks.len() == 1 {
+        return vec![f(&chunks[0])];
+    }
+    chunks.par_iter().map(&f).collect()
+}
+
+fn map_chunks_indexed<T: Send>(
+    chunks: &[Chunk<'_>],
+    f: impl Fn(usize, &Chunk<'_>) -> T + Sync + Send,
+) -> Vec<T> {
+    use rayon::prelude::*;
+    if chunks.len() == 1 {
+        return vec![f(0, &chunks[0])];
+    }
+    chunks
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| f(i, c))
+        .collect()
+}
+
+/// The keyword of a line: its first word.
+#[inline]
+fn keyword(line: &str) -> Option<&str> {
+    line.split_ascii_whitespace().next()
+}
+
+fn count_vertices(text: &str) -> usize {
+    text.lines().filter(|l| keyword(l) == Some("v")).count()
+}
+
+/// What a chunk holds: its vertices (transformed) and its triangles (0-based indices into
+/// the file's vertices).
+struct Parsed {
+    vertices: Vec<Vec3>,
+    faces: Vec<[u32; 3]>,
+}
+
+/// A problem on a line of a chunk: the 0-based line within the chunk, the word at fault (by
+/// index among the line's words, or `None` for the end of the line), and what is wrong.
+struct LineError {
+    line: usize,
+    word: Option<usize>,
+    /// Mark from the word to the end of the line.
+    to_end: bool,
+    message: String,
+    label: &'static str,
+}
+
+impl LineError {
+    fn locate(self, path: &Path, text: &str, first_line: usize) -> FactoryError {
+        let line_no = first_line + self.line;
+        let raw = text.lines().nth(line_no - 1).unwrap_or("");
+        let words = words_with_columns(raw);
+        let end = raw.trim_end().chars().count() + 1;
+        let (col, len) = match self.word.and_then(|w| words.get(w)) {
+            Some(&(col, _)) if self.to_end => (col, end - col),
+            Some(&(col, w)) => (col, w.chars().count()),
+            None => (raw.chars().count() + 1, 1),
+        };
+        located(
+            path,
+            line_no,
+            col,
+            len,
+            raw.to_owned(),
+            self.message,
+            self.label,
+        )
+    }
+}
+
+fn parse_chunk(
+    text: &str,
+    first_vertex: usize,
+    total: usize,
+    scale: f32,
+    offset: Vec3,
+) -> Result<Parsed, LineError> {
+    let error =
+        |line: usize, word: Option<usize>, message: String, label: &'static str| LineError {
+            line,
+            word,
+            to_end: false,
+            message,
+            label,
+        };
+    let mut vertices = Vec::new();
+    let mut faces = Vec::new();
+    let mut corners: Vec<u32> = Vec::with_capacity(8);
+    for (i, line) in text.lines().enumerate() {
+        let mut words = line.split_ascii_whitespace();
+        match words.next() {
+            Some("v") => {
+                let p = parse_vertex(words)
+                    .map_err(|(word, message, label)| error(i, word, message, label))?;
+                let q = p * scale + offset;
+                if !q.is_finite() {
+                    let what = if p.is_finite() {
+                        format!(
+                            "vertex {} becomes {} after scale {} and offset {}",
+                            vec3(p),
+                            vec3(q),
+                            num(scale),
+                            vec3(offset)
+                        )
+                    } else {
+                        format!("vertex {} is not finite", vec3(p))
+                    };
+                    let message = format!("{what}: coordinates must be finite numbers");
+                    return Err(LineError {
+                        to_end: true,
+                        ..error(i, Some(1), message, "not finite")
+                    });
+                }
+                vertices.push(q);
+            }
+            Some("f") => {
+                corners.clear();
+                let seen = first_vertex + vertices.len();
+                for (k, w) in words.enumerate() {
+                    let word = Some(k + 1);
+                    let index_text = w.split('/').next().unwrap_or("");
+                    let Ok(index) = index_text.parse::<i64>() else {
+                        return Err(error(
+                            i,
+                            word,
+                            format!("face index is not an integer, found `{w}`"),
+                            "expected a vertex index",
+                        ));
+                    };
+                    if index == 0 {
+                        return Err(error(
+                            i,
+                            word,
+                            "face index 0 is out of range: OBJ indices start at 1".into(),
+                            "out of range",
+                        ));
+                    }
+                    // Negative indices count back from the last vertex defined so far.
+                    let resolved = if index < 0 {
+                        seen as i64 + index + 1
+                    } else {
+                        index
+                    };
+                    if resolved < 1 || resolved as usize > total {
+                        return Err(error(
+                            i,
+                            word,
+                            format!(
+                                "face index {index} is out of range: the file defines {total} vertices"
+                            ),
+                            "out of range",
+                        ));
+                    }
+                    corners.push((resolved - 1) as u32);
+                }
+                if corners.len() < 3 {
+                    return Err(error(
+                        i,
+                        None,
+                        format!(
+                            "a face needs at least three vertices, found {}",
+                            corners.len()
+                        ),
+                        "expected another vertex index",
+                    ));
+                }
+                // Polygons become fans around their first vertex.
+                for k in 1..corners.len() - 1 {
+                    faces.push([corners[0], corners[k], corners[k + 1]]);
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(Parsed { vertices, faces })
+}
+
+/// `x y z`, optionally followed by a weight `w` (the point is divided by it) or a colour
+/// `r g b` (ignored), as OBJ allows.
+fn parse_vertex<'a>(
+    mut words: impl Iterator<Item = &'a str>,
+) -> Result<Vec3, (Option<usize>, String, &'static str)> {
+    let mut p = [0f32; 3];
+    for (k, slot) in p.iter_mut().enumerate() {
+        let Some(w) = words.next() else {
+            return Err((
+                None,
+                format!("`v` needs three coordinates, found {k}"),
+                "expected a coordinate here",
+            ));
+        };
+        *slot = w.parse().map_err(|_| {
+            (
+                Some(k + 1),
+                format!("vertex coordinate {} is not a number, found `{w}`", k + 1),
+                "expected a number",
+            )
+        })?;
+    }
+    let rest: Vec<&str> = words.collect();
+    let p = Vec3::from_array(p);
+    match rest.as_slice() {
+        [] => Ok(p),
+        [w] => match w.parse::<f32>() {
+            Ok(0.0) => Err((Some(4), "vertex weight w must not be 0".into(), "w = 0")),
+            Ok(weight) => Ok(p / weight),
+            Err(_) => Err((
+                Some(4),
+                format!("vertex weight is not a number, found `{w}`"),
+                "expected a number",
+            )),
+        },
+        [_, _, _] => Ok(p),
+        _ => Err((
+            Some(4),
+            format!(
+                "`v` takes three coordinates (and optionally w or r g b), found {} values",
+                3 + rest.len()
+            ),
+            "unexpected value",
+        )),
+    }
 }
 
 fn located(
@@ -228,7 +489,7 @@ fn words_with_columns(line: &str) -> Vec<(usize, &str)> {
     let mut out = Vec::new();
     let mut start: Option<(usize, usize)> = None; // (byte, col)
     for (col, (byte, ch)) in (1..).zip(line.char_indices()) {
-        if ch.is_whitespace() {
+        if ch.is_ascii_whitespace() {
             if let Some((b, c)) = start.take() {
                 out.push((c, &line[b..byte]));
             }
@@ -240,178 +501,6 @@ fn words_with_columns(line: &str) -> Vec<(usize, &str)> {
         out.push((c, &line[b..]));
     }
     out
-}
-
-/// Finds the line tobj refused and says what is wrong there.
-fn locate_error(path: &Path, text: &str, e: tobj::LoadError) -> FactoryError {
-    let total_vertices = text
-        .lines()
-        .filter(|l| l.split_whitespace().next() == Some("v"))
-        .count();
-    let mut seen_vertices = 0usize;
-    for (i, raw) in text.lines().enumerate() {
-        let line_no = i + 1;
-        let words = words_with_columns(raw);
-        let at = |col: usize, len: usize, message: String, label: &str| {
-            located(path, line_no, col, len, raw.to_owned(), message, label)
-        };
-        match words.first().map(|w| w.1) {
-            Some("v") => {
-                seen_vertices += 1;
-                let coords = &words[1..];
-                for (k, &(col, w)) in coords.iter().take(3).enumerate() {
-                    if w.parse::<f32>().is_err() {
-                        return at(
-                            col,
-                            w.chars().count(),
-                            format!("vertex coordinate {} is not a number, found `{w}`", k + 1),
-                            "expected a number",
-                        );
-                    }
-                }
-                if coords.len() < 3 {
-                    let col = raw.chars().count() + 1;
-                    return at(
-                        col,
-                        1,
-                        format!("`v` needs three coordinates, found {}", coords.len()),
-                        "expected a coordinate here",
-                    );
-                }
-                match coords.len() {
-                    3 | 6 => {}
-                    4 => {
-                        let (col, w) = coords[3];
-                        match w.parse::<f32>() {
-                            Ok(0.0) => {
-                                return at(
-                                    col,
-                                    w.chars().count(),
-                                    "vertex weight w must not be 0".into(),
-                                    "w = 0",
-                                );
-                            }
-                            Ok(_) => {}
-                            Err(_) => {
-                                return at(
-                                    col,
-                                    w.chars().count(),
-                                    format!("vertex weight is not a number, found `{w}`"),
-                                    "expected a number",
-                                );
-                            }
-                        }
-                    }
-                    _ => {
-                        let (col, w) = coords[3];
-                        return at(
-                            col,
-                            w.chars().count(),
-                            format!(
-                                "`v` takes three coordinates (and optionally w or r g b), found {} values",
-                                coords.len()
-                            ),
-                            "unexpected value",
-                        );
-                    }
-                }
-            }
-            Some("f") => {
-                for &(col, w) in &words[1..] {
-                    let index_text = w.split('/').next().unwrap_or("");
-                    let len = w.chars().count();
-                    let Ok(index) = index_text.parse::<i64>() else {
-                        return at(
-                            col,
-                            len,
-                            format!("face index is not an integer, found `{w}`"),
-                            "expected a vertex index",
-                        );
-                    };
-                    if index == 0 {
-                        return at(
-                            col,
-                            len,
-                            "face index 0 is out of range: OBJ indices start at 1".into(),
-                            "out of range",
-                        );
-                    }
-                    let resolved = if index < 0 {
-                        seen_vertices as i64 + index + 1
-                    } else {
-                        index
-                    };
-                    if resolved < 1 || resolved as usize > total_vertices {
-                        return at(
-                            col,
-                            len,
-                            format!(
-                                "face index {index} is out of range: the file defines {total_vertices} vertices"
-                            ),
-                            "out of range",
-                        );
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    FactoryError::new(
-        ErrorKind::Parse,
-        Some("file"),
-        format!("cannot read OBJ file {}: {e}", path.display()),
-    )
-}
-
-/// Finds the first vertex that is not finite after `p * scale + offset`.
-fn locate_non_finite(path: &Path, text: &str, scale: f32, offset: Vec3) -> FactoryError {
-    for (i, raw) in text.lines().enumerate() {
-        let words = words_with_columns(raw);
-        if words.first().map(|w| w.1) != Some("v") {
-            continue;
-        }
-        let parsed: Vec<f32> = words[1..]
-            .iter()
-            .take(3)
-            .filter_map(|(_, w)| w.parse().ok())
-            .collect();
-        if parsed.len() == 3 {
-            let p = Vec3::new(parsed[0], parsed[1], parsed[2]);
-            let q = p * scale + offset;
-            if !q.is_finite() {
-                let col = words[1].0;
-                let len = raw.chars().count() + 1 - col;
-                let what = if p.is_finite() {
-                    format!(
-                        "vertex {} becomes {} after scale {} and offset {}",
-                        vec3(p),
-                        vec3(q),
-                        num(scale),
-                        vec3(offset)
-                    )
-                } else {
-                    format!("vertex {} is not finite", vec3(p))
-                };
-                return located(
-                    path,
-                    i + 1,
-                    col,
-                    len,
-                    raw.to_owned(),
-                    format!("{what}: coordinates must be finite numbers"),
-                    "not finite",
-                );
-            }
-        }
-    }
-    FactoryError::new(
-        ErrorKind::Parse,
-        Some("file"),
-        format!(
-            "OBJ file {} has a vertex that is not finite",
-            path.display()
-        ),
-    )
 }
 
 #[cfg(test)]
