@@ -540,6 +540,84 @@ mod tests {
         assert_eq!(t.c, Vec3::new(22.0, 25.0, 0.0));
     }
 
+    /// tobj's triangles for `text` (its models concatenated), scaled and offset.
+    fn tobj_triangles(text: &str, scale: f32, offset: Vec3) -> Vec<Triangle> {
+        let options = tobj::LoadOptions {
+            triangulate: true,
+            ignore_points: true,
+            ignore_lines: true,
+            ..Default::default()
+        };
+        let (models, _) = tobj::load_obj_buf(&mut std::io::Cursor::new(text), &options, |_| {
+            Ok((Vec::new(), Default::default()))
+        })
+        .expect("tobj reads the generated file");
+        let mut out = Vec::new();
+        for m in &models {
+            let p = &m.mesh.positions;
+            let at = |i: u32| {
+                let i = i as usize * 3;
+                Vec3::new(p[i], p[i + 1], p[i + 2]) * scale + offset
+            };
+            for f in m.mesh.indices.chunks_exact(3) {
+                let t = Triangle::new(at(f[0]), at(f[1]), at(f[2]));
+                if !t.is_degenerate() {
+                    out.push(t);
+                }
+            }
+        }
+        out
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config { cases: 300, ..Default::default() })]
+
+        /// The reader and tobj, the well-kept crate it replaces for speed, read the same
+        /// triangles from the same files: vertices with weights, polygons,
+        /// relative indices, `v/vt/vn` corners, and the keywords both ignore.
+        #[test]
+        fn reads_what_tobj_reads(
+            // (tobj refuses colours on only some vertices, so none are generated here.)
+            vertices in proptest::collection::vec((-1e3f32..1e3, -1e3f32..1e3, -1e3f32..1e3, 0u8..3), 3..40),
+            faces in proptest::collection::vec((proptest::collection::vec(0usize..1000, 3..7), proptest::bool::ANY, 0u8..3), 1..40),
+            junk in proptest::collection::vec(0usize..6, 0..10),
+            scale in -3f32..3.0,
+        ) {
+            let mut lines = vec!["# generated".to_owned()];
+            for (x, y, z, kind) in &vertices {
+                lines.push(match kind {
+                    0 => format!("v {x} {y} {z}"),
+                    1 => format!("v {x:e}   {y}\t{z}"),
+                    _ => format!("v {x} {y} {z} 2.0"),
+                });
+            }
+            let n = vertices.len();
+            for (corners, relative, style) in &faces {
+                let refs: Vec<String> = corners
+                    .iter()
+                    .map(|&c| {
+                        let i = c % n;
+                        let index = if *relative { -((n - i) as i64) } else { i as i64 + 1 };
+                        match style {
+                            0 => format!("{index}"),
+                            1 => format!("{index}/1"),
+                            _ => format!("{index}//1"),
+                        }
+                    })
+                    .collect();
+                lines.push(format!("f {}", refs.join(" ")));
+            }
+            let keywords = ["vt 0.5 0.5", "vn 0 1 0", "o part", "g group", "s off", "usemtl red"];
+            for (k, j) in junk.iter().enumerate() {
+                lines.insert(1 + (k * 7) % lines.len(), keywords[*j].to_owned());
+            }
+            let text = lines.join("\n") + "\n";
+            let offset = Vec3::new(1.0, -2.0, 0.5);
+            let ours = parse_str(&text, scale, offset).unwrap();
+            proptest::prop_assert_eq!(ours.mesh.triangles, tobj_triangles(&text, scale, offset));
+        }
+    }
+
     #[test]
     fn shipped_models_have_the_documented_sizes() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
