@@ -120,9 +120,11 @@ pub struct ValidateArgs {
     pub scenes: Vec<PathBuf>,
     /// Output format of the diagnostics.
     ///
-    /// `human` prints rustc-style snippets; `short` one line per diagnostic
-    /// (`file:line:column: error[kind]: message`); `json` one JSON object per line with
-    /// severity, kind, message, file, line, column and path.
+    /// `human` prints rustc-style snippets, a blank line after each, and a last line per
+    /// file counting the errors and warnings; `short` one line per diagnostic
+    /// (`file:line:column: error[kind]: path: message`); `json` one JSON object per line
+    /// (and nothing else) with severity, kind, message, file, line, column and path, then
+    /// help, notes and related places.
     #[arg(long, value_enum, default_value_t = Format::Human)]
     pub format: Format,
     /// How diagnostics are coloured (human format only).

@@ -23,6 +23,7 @@ use crate::render::image::Transfer;
 use crate::render::sampler::SamplePattern;
 use crate::shade::{Color, ShaderId, ShaderTable};
 use glam::Vec3;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 /// A problem or warning found while building, before it is given a line and column.
@@ -161,12 +162,30 @@ enum Resolved {
     Broken(Finding),
 }
 
+/// The deepest shaders may nest (a checkerboard of a Phong of a checkerboard ... is one
+/// level each). Shading recurses through the levels, so without a limit a long chain of
+/// shaders naming each other would overflow the stack, while checking or while rendering.
+pub const MAX_SHADER_DEPTH: usize = 64;
+
 struct Builder<'a> {
     def: &'a SceneDef,
     base_dir: &'a Path,
     gaps: &'a Gaps,
+    /// Each shader name's index in `def.shaders`.
+    index: HashMap<&'a str, usize>,
+    /// `gaps.broken_shaders` and `gaps.referenced`, for quick lookups.
+    broken: HashSet<&'a str>,
+    referenced: HashSet<&'a str>,
+    /// Per unknown name, the "did you mean" found for it (computed once).
+    unknown: HashMap<String, Option<String>>,
     /// Names offered as "did you mean" for unknown shader names: not reported unused.
-    suggested: Vec<String>,
+    suggested: HashSet<String>,
+    /// How deeply shader definitions nest at the moment, and whether going too deep was
+    /// reported (once is enough).
+    depth: usize,
+    too_deep: bool,
+    /// The note listing the defined shaders, once made.
+    defined: Option<String>,
     findings: Vec<Finding>,
     table: ShaderTable,
     named: Vec<Named>,
@@ -190,7 +209,21 @@ pub(crate) fn build_with_gaps(def: &SceneDef, base_dir: &Path, gaps: &Gaps) -> B
         def,
         base_dir,
         gaps,
-        suggested: Vec::new(),
+        index: def
+            .shaders
+            .0
+            .iter()
+            .enumerate()
+            .rev()
+            .map(|(i, (n, _))| (n.as_str(), i))
+            .collect(),
+        broken: gaps.broken_shaders.iter().map(String::as_str).collect(),
+        referenced: gaps.referenced.iter().map(String::as_str).collect(),
+        unknown: HashMap::new(),
+        suggested: HashSet::new(),
+        depth: 0,
+        too_deep: false,
+        defined: None,
         findings: Vec::new(),
         table,
         named: vec![Named::Unvisited; def.shaders.0.len()],
@@ -232,8 +265,9 @@ pub(crate) fn build_with_gaps(def: &SceneDef, base_dir: &Path, gaps: &Gaps) -> B
             let _ = b.resolve_name(name, &root.field("shaders").key(name), false);
         }
         let excused = gaps.no_objects
-            || gaps.referenced.iter().any(|r| r == name)
-            || b.suggested.iter().any(|s| s == name);
+            || b.too_deep
+            || b.referenced.contains(name.as_str())
+            || b.suggested.contains(name.as_str());
         if !b.used[i] && !excused {
             let mut f = Finding::warning(
                 "unused_shader",
@@ -361,8 +395,8 @@ impl Builder<'_> {
 
     fn resolve_name(&mut self, name: &str, referrer: &ScenePath, mark_used: bool) -> Resolved {
         let def = self.def;
-        let Some(index) = def.shaders.0.iter().position(|(n, _)| n == name) else {
-            if self.gaps.no_shaders || self.gaps.broken_shaders.iter().any(|b| b == name) {
+        let Some(&index) = self.index.get(name) else {
+            if self.gaps.no_shaders || self.broken.contains(name) {
                 // Its definition failed to parse and was reported already.
                 return Resolved::Invalid(self.stand_in);
             }
@@ -372,23 +406,19 @@ impl Builder<'_> {
                 format!("unknown shader `{name}`"),
             )
             .with_label("no shader has this name");
-            let names: Vec<&str> = def.shaders.names().collect();
-            if let Some(s) = nearest(name, names.iter().copied()) {
+            let suggestion = match self.unknown.get(name) {
+                Some(s) => s.clone(),
+                None => {
+                    let s = nearest(name, def.shaders.names()).map(str::to_owned);
+                    self.unknown.insert(name.to_owned(), s.clone());
+                    s
+                }
+            };
+            if let Some(s) = suggestion {
                 f = f.with_help(format!("did you mean `{s}`?"));
-                self.suggested.push(s.to_owned());
+                self.suggested.insert(s);
             }
-            if names.is_empty() {
-                f.notes.push("the scene defines no shaders; add them under `shaders: { ... }` or write one in place".into());
-            } else {
-                f.notes.push(format!(
-                    "defined shaders: {}",
-                    names
-                        .iter()
-                        .map(|n| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ));
-            }
+            f.notes.push(self.defined_note());
             return Resolved::Broken(f);
         };
         if mark_used {
@@ -430,8 +460,54 @@ impl Builder<'_> {
         }
     }
 
+    /// The note listing the defined shaders (at most 30 of them), for unknown names.
+    fn defined_note(&mut self) -> String {
+        if let Some(note) = &self.defined {
+            return note.clone();
+        }
+        const SHOWN: usize = 30;
+        let names = &self.def.shaders.0;
+        let note = if names.is_empty() {
+            "the scene defines no shaders; add them under `shaders: { ... }` or write one in place"
+                .to_owned()
+        } else {
+            let mut list: Vec<String> = names
+                .iter()
+                .take(SHOWN)
+                .map(|(n, _)| format!("`{n}`"))
+                .collect();
+            if names.len() > SHOWN {
+                list.push(format!("and {} more", names.len() - SHOWN));
+            }
+            format!("defined shaders: {}", list.join(", "))
+        };
+        self.defined = Some(note.clone());
+        note
+    }
+
     /// Builds one shader definition; reports its first problem and returns `None` on error.
     fn shader_def(&mut self, def: &ShaderDef, path: &ScenePath) -> Option<ShaderId> {
+        if self.depth >= MAX_SHADER_DEPTH {
+            if !std::mem::replace(&mut self.too_deep, true) {
+                self.findings.push(
+                    Finding::error(
+                        ErrorKind::Unsupported,
+                        path.clone(),
+                        format!("shaders nest more than {MAX_SHADER_DEPTH} levels deep here"),
+                    )
+                    .with_label(format!("level {}", self.depth + 1))
+                    .with_help("shaders are shaded recursively; make the chain of shaders inside shaders shorter"),
+                );
+            }
+            return None;
+        }
+        self.depth += 1;
+        let id = self.shader_def_at_depth(def, path);
+        self.depth -= 1;
+        id
+    }
+
+    fn shader_def_at_depth(&mut self, def: &ShaderDef, path: &ScenePath) -> Option<ShaderId> {
         let result = match def {
             ShaderDef::SingleColor(rgb) => {
                 factory::shader::single_color(&mut self.table, (*rgb).into()).map_err(|mut e| {
@@ -741,4 +817,140 @@ fn corners(b: &Aabb) -> [Vec3; 8] {
         Vec3::new(l.x, h.y, h.z),
         Vec3::new(h.x, h.y, h.z),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::format::{ImageDef, NamedMap, RgbDef, Vec3Def};
+
+    fn scene(shaders: Vec<(String, ShaderDef)>, objects: Vec<ObjectDef>) -> SceneDef {
+        SceneDef {
+            camera: CameraDef {
+                position: Vec3Def(0.0, 0.0, -10.0),
+                look_at: Vec3Def(0.0, 0.0, 0.0),
+                up: Vec3Def(0.0, 1.0, 0.0),
+                distance: 1.0,
+                width: 1.0,
+                height: 1.0,
+                handedness: HandednessDef::Left,
+            },
+            image: ImageDef {
+                width: 4,
+                height: 3,
+                samples: 1,
+                pattern: PatternDef::Spec,
+                transfer: TransferDef::Linear,
+            },
+            background: RgbDef(0.0, 0.0, 0.0),
+            lights: Vec::new(),
+            shaders: NamedMap(shaders),
+            objects,
+        }
+    }
+
+    fn sphere(shader: &str) -> ObjectDef {
+        ObjectDef::Sphere {
+            center: Vec3Def(0.0, 0.0, 0.0),
+            radius: 1.0,
+            shader: Maybe::Present(ShaderRef::Name(shader.into())),
+        }
+    }
+
+    fn phong_of(inner: &str) -> ShaderDef {
+        ShaderDef::Phong {
+            inner: Maybe::Present(ShaderRef::Name(inner.into())),
+            ambient: Maybe::Present(RgbDef(0.0, 0.0, 0.0)),
+            diffuse: 1.0,
+            specular: 0.0,
+            shininess: 1.0,
+            two_sided: false,
+        }
+    }
+
+    #[test]
+    fn a_long_chain_of_shaders_is_one_error_not_a_stack_overflow() {
+        let n = 100_000;
+        let mut shaders: Vec<(String, ShaderDef)> = (0..n)
+            .map(|i| (format!("s{i}"), phong_of(&format!("s{}", i + 1))))
+            .collect();
+        shaders.push((
+            format!("s{n}"),
+            ShaderDef::SingleColor(RgbDef(1.0, 1.0, 1.0)),
+        ));
+        let built = build(&scene(shaders, vec![sphere("s0")]), Path::new("."));
+        assert!(built.scene.is_none());
+        assert_eq!(built.findings.len(), 1, "{:?}", &built.findings[..3]);
+        let f = &built.findings[0];
+        assert_eq!(f.code, "unsupported");
+        assert_eq!(f.path.to_string(), format!("shaders.s{MAX_SHADER_DEPTH}"));
+    }
+
+    #[test]
+    fn a_chain_as_deep_as_allowed_builds() {
+        let n = MAX_SHADER_DEPTH - 1;
+        let mut shaders: Vec<(String, ShaderDef)> = (0..n)
+            .map(|i| (format!("s{i}"), phong_of(&format!("s{}", i + 1))))
+            .collect();
+        shaders.push((
+            format!("s{n}"),
+            ShaderDef::SingleColor(RgbDef(1.0, 1.0, 1.0)),
+        ));
+        let built = build(&scene(shaders, vec![sphere("s0")]), Path::new("."));
+        assert!(built.findings.is_empty(), "{:?}", built.findings);
+        assert!(built.scene.is_some());
+    }
+
+    #[test]
+    fn cycles_are_errors_and_every_member_is_used() {
+        let shaders = vec![
+            ("a".to_owned(), phong_of("b")),
+            ("b".to_owned(), phong_of("a")),
+        ];
+        let built = build(&scene(shaders, vec![sphere("a")]), Path::new("."));
+        let codes: Vec<(&str, String)> = built
+            .findings
+            .iter()
+            .map(|f| (f.code.as_str(), f.path.to_string()))
+            .collect();
+        assert_eq!(codes, [("invalid_argument", "shaders.b.inner".to_owned())]);
+    }
+
+    #[test]
+    fn gaps_keep_file_indices_and_excuse_what_is_missing() {
+        let shaders = vec![
+            (
+                "used-by-broken".to_owned(),
+                ShaderDef::SingleColor(RgbDef(1.0, 1.0, 1.0)),
+            ),
+            (
+                "spare".to_owned(),
+                ShaderDef::SingleColor(RgbDef(1.0, 1.0, 1.0)),
+            ),
+        ];
+        let gaps = Gaps {
+            object_index: vec![3],
+            broken_shaders: vec!["broken".into()],
+            referenced: vec!["used-by-broken".into()],
+            ..Gaps::default()
+        };
+        let objects = vec![ObjectDef::Sphere {
+            center: Vec3Def(0.0, 0.0, 0.0),
+            radius: -1.0,
+            shader: Maybe::Present(ShaderRef::Name("broken".into())),
+        }];
+        let built = build_with_gaps(&scene(shaders, objects), Path::new("."), &gaps);
+        let found: Vec<(&str, String)> = built
+            .findings
+            .iter()
+            .map(|f| (f.code.as_str(), f.path.to_string()))
+            .collect();
+        assert_eq!(
+            found,
+            [
+                ("invalid_argument", "objects[3].radius".to_owned()),
+                ("unused_shader", "shaders.spare".to_owned()),
+            ]
+        );
+    }
 }

@@ -52,32 +52,53 @@ pub fn render(d: &Diagnostic, style: Style) -> String {
     };
     let title = title(d);
     let mut group = Group::with_title(level.primary_title(title.as_str()).id(d.kind.as_str()));
-    // Related places on the primary line share its snippet; the others get their own
-    // (`::: file:line:column`), in the order given.
-    let same_line = |r: &&Related| {
+    // Related places on the primary line or next to it share its snippet; the others get
+    // their own (`::: file:line:column`), in the order given.
+    let near = |r: &&Related| {
         d.location
             .as_ref()
-            .is_some_and(|l| l.file == r.location.file && l.line == r.location.line)
+            .is_some_and(|l| l.file == r.location.file && l.line.abs_diff(r.location.line) <= 1)
     };
     if let Some(loc) = &d.location {
-        let mut annotation = AnnotationKind::Primary.span(span_in_line(loc));
+        // The lines shown, in order: the primary one and its related neighbours.
+        let mut lines: Vec<(usize, &str)> = vec![(loc.line, loc.line_text.as_str())];
+        for r in d.related.iter().filter(near) {
+            if !lines.iter().any(|&(n, _)| n == r.location.line) {
+                lines.push((r.location.line, r.location.line_text.as_str()));
+            }
+        }
+        lines.sort_unstable();
+        let offset = |line: usize| -> usize {
+            lines
+                .iter()
+                .take_while(|&&(n, _)| n < line)
+                .map(|(_, t)| t.len() + 1)
+                .sum()
+        };
+        let text = lines.iter().map(|(_, t)| *t).collect::<Vec<_>>().join("\n");
+        let shifted = |l: &Location| {
+            let span = span_in_line(l);
+            let o = offset(l.line);
+            span.start + o..span.end + o
+        };
+        let mut annotation = AnnotationKind::Primary.span(shifted(loc));
         if let Some(label) = &d.label {
             annotation = annotation.label(label.as_str());
         }
-        let mut snippet = Snippet::source(loc.line_text.as_str())
-            .line_start(loc.line)
+        let mut snippet = Snippet::source(text)
+            .line_start(lines[0].0)
             .path(loc.file.as_str())
             .annotation(annotation);
-        for r in d.related.iter().filter(same_line) {
+        for r in d.related.iter().filter(near) {
             snippet = snippet.annotation(
                 AnnotationKind::Context
-                    .span(span_in_line(&r.location))
+                    .span(shifted(&r.location))
                     .label(r.label.as_str()),
             );
         }
         group = group.element(snippet);
     }
-    for r in d.related.iter().filter(|r| !same_line(r)) {
+    for r in d.related.iter().filter(|r| !near(r)) {
         group = group.element(
             Snippet::source(r.location.line_text.as_str())
                 .line_start(r.location.line)

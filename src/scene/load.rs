@@ -137,7 +137,7 @@ impl Locator<'_> {
         if matched == path.segments().len() {
             if at_key && let Some(super::path::Segment::Key(k)) = path.segments().last() {
                 let parent = outline.lookup(&path.parent())?;
-                if let Some(entry) = parent.entry(k) {
+                if let Some(entry) = outline.entry(parent, k) {
                     return Some((entry.key.span.start, entry.key.span.end));
                 }
             }

@@ -15,6 +15,7 @@
 //! find where they end. It never panics; brackets are tracked on an explicit stack instead of
 //! by recursion, and nesting deeper than [`MAX_DEPTH`] levels is rejected.
 
+use std::collections::HashMap;
 use std::fmt;
 
 use crate::scene::path::{ScenePath, Segment};
@@ -34,7 +35,13 @@ pub struct Outline {
     extensions: Vec<String>,
     /// Sorted start offsets of the `Some(x)` nodes, which lookups see through.
     options: Vec<usize>,
+    /// For maps of many entries (a scene's shaders), the entry of each key, by the map's
+    /// start offset and the key: lookups stay fast however many shaders a scene has.
+    keys: HashMap<(usize, String), usize>,
 }
+
+/// Maps with more entries than this get an index in [`Outline`]'s `keys`.
+const INDEXED_MAP: usize = 16;
 
 /// One value of the document and where it is.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -144,10 +151,25 @@ impl Outline {
         }
         let mut options = parser.options;
         options.sort_unstable();
+        let mut keys = HashMap::new();
+        let mut stack = vec![&root];
+        while let Some(node) = stack.pop() {
+            if let NodeKind::Map(entries) = &node.kind
+                && entries.len() > INDEXED_MAP
+            {
+                for (i, e) in entries.iter().enumerate().rev() {
+                    if let Some(k) = &e.key_text {
+                        keys.insert((node.span.start, k.clone()), i);
+                    }
+                }
+            }
+            stack.extend(node.children());
+        }
         Ok(Outline {
             root,
             extensions,
             options,
+            keys,
         })
     }
 
@@ -197,6 +219,20 @@ impl Outline {
         (node, path.segments().len())
     }
 
+    /// The entry of map `node` (a node of this outline) whose key is `key`, as
+    /// [`Node::entry`] finds it, but in constant time for large maps.
+    #[must_use]
+    pub fn entry<'n>(&self, node: &'n Node, key: &str) -> Option<&'n Entry> {
+        let NodeKind::Map(entries) = &node.kind else {
+            return None;
+        };
+        if entries.len() > INDEXED_MAP {
+            let i = self.keys.get(&(node.span.start, key.to_owned()))?;
+            return entries.get(*i);
+        }
+        node.entry(key)
+    }
+
     /// Whether `node`, a node of this outline, is an option `Some(x)`.
     #[must_use]
     pub fn is_some_wrapper(&self, node: &Node) -> bool {
@@ -226,7 +262,7 @@ impl Outline {
                     node.field(name).map(|f| &f.value)
                 }
                 (Segment::Field(name) | Segment::Key(name), NodeKind::Map(_)) => {
-                    node.entry(name).map(|e| &e.value)
+                    self.entry(node, name).map(|e| &e.value)
                 }
                 (_, NodeKind::Tuple { items, .. }) if items.len() == 1 => {
                     // A newtype wrapper: look for the name inside it.

@@ -235,6 +235,14 @@ fn bracket_owner(src: &str, start: usize, bracket: usize) -> String {
     format!("{name}{b}")
 }
 
+/// The extensions `#![enable(...)]` may name.
+const KNOWN_EXTENSIONS: &[&str] = &[
+    "implicit_some",
+    "unwrap_newtypes",
+    "unwrap_variant_newtypes",
+    "explicit_struct_names",
+];
+
 /// The ron options matching the file's `#![enable(...)]` header, for reading its items.
 fn options(outline: &Outline) -> ron::Options {
     use ron::extensions::Extensions;
@@ -272,7 +280,13 @@ fn parse_piece<T: DeserializeOwned>(
     {
         return Err(Box::new(shader_ref_problem(source, outline, start)));
     }
-    Err(Box::new(explain(source, Some(outline), &err.code, start, end)))
+    Err(Box::new(explain(
+        source,
+        Some(outline),
+        &err.code,
+        start,
+        end,
+    )))
 }
 
 /// Reads a scene file item by item.
@@ -339,6 +353,23 @@ impl Reader<'_> {
                 return None;
             }
         };
+        // Extensions ron does not know: `options` leaves them out, ron refuses them.
+        let header = &src[..root.span.start];
+        for e in outline.extensions() {
+            if KNOWN_EXTENSIONS.contains(&e.as_str()) {
+                continue;
+            }
+            let at = header.rfind(e.as_str()).unwrap_or(0);
+            let d = self.error(at, at + e.len(), format!("unknown RON extension `{e}`"));
+            d.label = Some("unknown extension".into());
+            d.notes.push(format!(
+                "RON's extensions are {}",
+                list_names(KNOWN_EXTENSIONS)
+            ));
+            if let Some(s) = nearest(e, KNOWN_EXTENSIONS.iter().copied()) {
+                d.help = Some(format!("did you mean `{s}`?"));
+            }
+        }
         if let Some(name) = root.name(src)
             && name != "Scene"
         {
@@ -515,7 +546,7 @@ impl Reader<'_> {
             self.refer_from(node);
             return;
         };
-        let mut names: Vec<(&str, usize, usize)> = Vec::new();
+        let mut names: std::collections::HashMap<&str, (usize, usize)> = Default::default();
         for entry in entries {
             let key_text = entry.key.text(src);
             if !key_text.starts_with('"') {
@@ -536,7 +567,7 @@ impl Reader<'_> {
                 continue;
             }
             let name = entry.key_text.as_deref().unwrap_or("");
-            if let Some(&(_, s, e)) = names.iter().find(|(n, ..)| *n == name) {
+            if let Some(&(s, e)) = names.get(name) {
                 let first = span_location(self.source, s, e);
                 let d = self.error(
                     entry.key.span.start,
@@ -553,7 +584,7 @@ impl Reader<'_> {
                 self.refer_from(&entry.value);
                 continue;
             }
-            names.push((name, entry.key.span.start, entry.key.span.end));
+            names.insert(name, (entry.key.span.start, entry.key.span.end));
             match self.piece::<ShaderDef>(&entry.value) {
                 Some(s) => out.0.push((name.to_owned(), s)),
                 None => self.gaps.broken_shaders.push(name.to_owned()),
@@ -1537,4 +1568,159 @@ fn signed_number(
         return (format!("`-{}", found.trim_start_matches('`')), pos - 1, e);
     }
     fallback
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Diagnostic, load_str};
+    use std::path::Path;
+
+    const CAMERA: &str = "camera: (position: (0, 0, -10), look_at: (0, 0, 0), up: (0, 1, 0), \
+                          distance: 1, width: 1, height: 1)";
+
+    /// The diagnostics of `text` as `(path, kind, line, column)`, in the order reported.
+    fn diagnose(text: &str) -> Vec<(String, String, usize, usize)> {
+        let d: Vec<Diagnostic> = match load_str(SourceText::new("t.ron", text), Path::new(".")) {
+            Ok(l) => l.warnings,
+            Err(e) => e.diagnostics,
+        };
+        d.into_iter()
+            .map(|d| {
+                let l = d.location.expect("every diagnostic here has a place");
+                (d.path.unwrap_or_default(), d.kind, l.line, l.column)
+            })
+            .collect()
+    }
+
+    fn scene(body: &str) -> String {
+        format!("Scene(\n{CAMERA},\nimage: (width: 4, height: 3),\n{body})\n")
+    }
+
+    #[test]
+    fn a_typo_does_not_hide_a_semantic_error_elsewhere() {
+        let text = scene(
+            "objects: [\n\
+             Sphere(center: (0, 0, 0), radus: 1, shader: SingleColor((1, 1, 1))),\n\
+             Sphere(center: (0, 0, 0), radius: -1, shader: SingleColor((1, 1, 1))),\n]",
+        );
+        assert_eq!(
+            diagnose(&text),
+            [
+                ("objects[0]".into(), "parse".into(), 5, 27),
+                ("objects[1].radius".into(), "invalid_argument".into(), 6, 35),
+            ]
+        );
+    }
+
+    #[test]
+    fn items_after_a_broken_one_keep_their_indices() {
+        let text = scene(
+            "lights: [Point(position: (0, 0, 0)), Point(position: (0, inf, 0), color: (1, 1, 1))],\n\
+             objects: [\n\
+             Sphere(radius: 1),\n\
+             Sphere(center: (0, 0, 0), radius: 1),\n]",
+        );
+        let d = diagnose(&text);
+        let paths: Vec<&str> = d.iter().map(|d| d.0.as_str()).collect();
+        assert_eq!(
+            paths,
+            [
+                "lights[0]",
+                "lights[1].position",
+                "objects[0]",
+                "objects[1].shader"
+            ]
+        );
+    }
+
+    #[test]
+    fn what_follows_from_a_broken_item_is_not_reported() {
+        // `white`'s only user fails to parse: not unused. `broken` fails to parse: its user
+        // does not report it unknown. `spare` is really unused.
+        let text = scene(
+            "shaders: {\"white\": SingleColor((1, 1, 1)), \"broken\": SingleColor(1), \
+             \"spare\": SingleColor((0, 0, 0))},\n\
+             objects: [\n\
+             Sphere(center: (0, 0, 0), radius: 1, shader: \"white\", colour: 1),\n\
+             Sphere(center: (0, 0, 0), radius: 1, shader: \"broken\"),\n]",
+        );
+        let d = diagnose(&text);
+        let found: Vec<(&str, &str)> = d.iter().map(|d| (d.0.as_str(), d.1.as_str())).collect();
+        assert_eq!(
+            found,
+            [
+                ("shaders.broken", "parse"),
+                ("shaders.spare", "unused_shader"),
+                ("objects[0]", "parse"),
+            ]
+        );
+    }
+
+    #[test]
+    fn a_broken_camera_gives_no_camera_warnings() {
+        // The stand-in camera looks along +z from z = -1: the sphere at z = -5 would be
+        // "behind" it.
+        let text = "Scene(camera: (position: (0, 0, 10)), image: (width: 4, height: 3), \
+                    objects: [Sphere(center: (0, 0, -5), radius: 1, shader: SingleColor((1, 1, 1)))])";
+        let d = diagnose(text);
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert_eq!(d[0].0, "camera");
+    }
+
+    #[test]
+    fn syntax_errors_at_the_start_middle_and_end() {
+        let start = diagnose("]Scene()");
+        assert_eq!((start[0].2, start[0].3), (1, 1));
+        let middle = scene("objects: [Sphere(center: (0, 0, 0) radius: 1)],\n");
+        assert_eq!(diagnose(&middle), [(String::new(), "parse".into(), 4, 36)]);
+        let end = "Scene(\n  objects: [\n";
+        let d = match load_str(SourceText::new("e.ron", end), Path::new(".")) {
+            Err(e) => e.diagnostics,
+            Ok(_) => panic!("loads"),
+        };
+        assert_eq!(d.len(), 1);
+        let l = d[0].location.as_ref().unwrap();
+        assert_eq!((l.line, l.column), (2, 13), "just after the last token");
+        let r = &d[0].related[0].location;
+        assert_eq!((r.line, r.column), (2, 12), "the `[` left open");
+    }
+
+    #[test]
+    fn implicit_some_keeps_positions() {
+        let text = format!(
+            "#![enable(implicit_some)]\n{}",
+            scene(
+                "objects: [Sphere(center: (0, 0, 0), radius: 0, shader: SingleColor((1, 1, 1)))],\n"
+            )
+        );
+        assert_eq!(
+            diagnose(&text),
+            [("objects[0].radius".into(), "invalid_argument".into(), 5, 45)]
+        );
+    }
+
+    #[test]
+    fn tokens_and_trivia() {
+        assert_eq!(token_at("\"one\", 2", 0), ("`\"one\"`".into(), 5));
+        assert_eq!(token_at("-640)", 0), ("`-640`".into(), 4));
+        assert_eq!(token_at("", 0), ("end of file".into(), 0));
+        assert_eq!(token_at(";x", 0), ("`;`".into(), 1));
+        assert_eq!(skip_trivia("  // c\n /* d */ x", 0), 16);
+        assert_eq!(skip_trivia("/* open", 0), 0);
+        assert!(field_before_paren("Sphere (a: 1)", 0));
+        assert!(!field_before_paren("radius: 1", 0));
+        assert_eq!(after_last("ab é(c", |c| c == 'é'), 5);
+    }
+
+    #[test]
+    fn paths_of_positions() {
+        let src = "Scene(objects: [Sphere(center: (0, 1)), Plane()], shaders: {\"a b\": X(1)})";
+        let outline = Outline::parse(src).unwrap();
+        let at = |needle: &str| path_at(&outline, src, src.find(needle).unwrap()).to_string();
+        assert_eq!(at("1)"), "objects[0].center");
+        assert_eq!(at("Plane"), "objects[1]");
+        assert_eq!(at("X("), "shaders[\"a b\"]");
+        assert_eq!(at("Scene"), "(scene)");
+    }
 }
