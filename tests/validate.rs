@@ -239,22 +239,25 @@ fn unreadable_scene_is_an_io_error_with_exit_2() {
 
 // ----- the loader never panics ------------------------------------------------------------
 
-/// The valid scenes the mutations start from, with the bunny swapped for the small pyramid
-/// so that each case stays cheap.
-fn seeds() -> &'static [String] {
-    static SEEDS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+/// The scenes the mutations start from, with the folder their files are relative to: the
+/// shipped scenes (the bunny swapped for the small pyramid, so that each case stays cheap)
+/// and the broken scenes of `tests/invalid/`.
+fn seeds() -> &'static [(String, PathBuf)] {
+    static SEEDS: std::sync::OnceLock<Vec<(String, PathBuf)>> = std::sync::OnceLock::new();
     SEEDS.get_or_init(|| {
-        let mut seeds: Vec<String> = scenes_under("scenes")
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let shipped = scenes_under("scenes")
             .into_iter()
-            .filter(|s| !s.starts_with("scenes/bench"))
+            .filter(|s| !s.starts_with("scenes/bench"));
+        shipped
+            .chain(scenes_under("tests/invalid"))
             .map(|s| {
-                std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join(s))
-                    .unwrap()
-                    .replace("bunny.obj", "pyramid.obj")
+                let path = root.join(&s);
+                let text = String::from_utf8_lossy(&std::fs::read(&path).unwrap())
+                    .replace("bunny.obj", "pyramid.obj");
+                (text, path.parent().unwrap().to_path_buf())
             })
-            .collect();
-        seeds.sort();
-        seeds
+            .collect()
     })
 }
 
@@ -309,9 +312,9 @@ const PIECES: &[&str] = &[
     "()",
 ];
 
-/// A valid scene with a few edits: bytes removed, replaced or inserted, pieces pasted in,
+/// A scene with a few edits: bytes removed, replaced or inserted, pieces pasted in,
 /// and whole lines deleted or repeated.
-fn mutated_scene() -> impl Strategy<Value = String> {
+fn mutated_scene() -> impl Strategy<Value = (String, &'static Path)> {
     let edit = (
         any::<prop::sample::Index>(),
         0u8..6,
@@ -324,7 +327,8 @@ fn mutated_scene() -> impl Strategy<Value = String> {
     )
         .prop_map(|(seed, edits)| {
             let seeds = seeds();
-            let mut text = seeds[seed.index(seeds.len())].clone().into_bytes();
+            let (text, base) = &seeds[seed.index(seeds.len())];
+            let mut text = text.clone().into_bytes();
             for (at, op, piece, byte) in edits {
                 let i = at.index(text.len() + 1);
                 match op {
@@ -357,16 +361,15 @@ fn mutated_scene() -> impl Strategy<Value = String> {
                     _ => text.insert(i, byte),
                 }
             }
-            String::from_utf8_lossy(&text).into_owned()
+            (String::from_utf8_lossy(&text).into_owned(), base.as_path())
         })
 }
 
 /// The loader's promises on any text: no panic; an error has at least one diagnostic;
 /// every diagnostic's place lies inside its file; every renderer accepts every diagnostic.
-fn check_loads(text: &str) -> Result<(), TestCaseError> {
-    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+fn check_loads(text: &str, base: &Path) -> Result<(), TestCaseError> {
     let source = SourceText::new("mutated.ron", text);
-    let diagnostics = match ronray::scene::load_str(source.clone(), &base) {
+    let diagnostics = match ronray::scene::load_str(source.clone(), base) {
         Ok(loaded) => {
             prop_assert!(loaded.warnings.iter().all(|d| !d.is_error()));
             loaded.warnings
@@ -403,12 +406,12 @@ proptest! {
     })]
 
     #[test]
-    fn the_loader_never_panics_on_mutated_scenes(text in mutated_scene()) {
-        check_loads(&text)?;
+    fn the_loader_never_panics_on_mutated_scenes((text, base) in mutated_scene()) {
+        check_loads(&text, base)?;
     }
 
     #[test]
     fn the_loader_never_panics_on_arbitrary_text(text in "\\PC{0,60}") {
-        check_loads(&text)?;
+        check_loads(&text, Path::new("."))?;
     }
 }

@@ -41,6 +41,12 @@ pub fn load(path: &Path) -> Result<Loaded, SceneError> {
             diagnostics: vec![Diagnostic::error(kind, message)],
         }
     })?;
+    // A byte-order mark (Windows editors write one) is not part of the text; editors do not
+    // count it as a column either.
+    let bytes = match bytes.strip_prefix(b"\xef\xbb\xbf") {
+        Some(rest) => rest.to_vec(),
+        None => bytes,
+    };
     if let Some((_, line, col)) = utf8_error_position(&bytes) {
         let lossy = String::from_utf8_lossy(&bytes);
         let source = SourceText::new(name.clone(), lossy.into_owned());
