@@ -792,10 +792,10 @@ impl Builder<'_> {
                         "light_inside",
                         lpath.field("position"),
                         format!(
-                            "light is inside the closed {kind} {opath}: it lights nothing outside it"
+                            "light is inside the closed {kind} `{opath}`: it lights nothing outside it"
                         ),
                     )
-                    .with_label(format!("inside {opath}"));
+                    .with_label(format!("inside `{opath}`"));
                     f.related
                         .push((opath.clone(), format!("the {kind} around the light")));
                     self.findings.push(f);
