@@ -123,6 +123,19 @@ fn syntax_mode(
     };
     let from_outline = outline_err.map(|e| outline_syntax(source, e));
     match (from_ron, from_outline) {
+        (Some(_), Some((o, offset)))
+            if offset == pos
+                && matches!(
+                    err.code,
+                    RonError::ExpectedComma
+                        | RonError::ExpectedStructLikeEnd
+                        | RonError::ExpectedArrayEnd
+                        | RonError::ExpectedMapEnd
+                ) =>
+        {
+            // Both saw the same place; the outline knows which bracket it is in.
+            vec![o]
+        }
         (Some(d), Some((o, offset))) => {
             // The outline's error is a second problem only if it lies on a later line.
             let later = source.line_col(offset).0 > source.line_col(pos).0
@@ -210,13 +223,33 @@ fn outline_syntax(source: &SourceText, e: &OutlineError) -> (Diagnostic, usize) 
     }
     if e.message.starts_with("expected `,` or") {
         let before = previous_token(src, e.offset);
-        if before.ends_with(|c: char| c.is_alphanumeric() || matches!(c, '"' | ')' | ']' | '}'))
-            && len > 0
-        {
+        let after_value =
+            before.ends_with(|c: char| c.is_alphanumeric() || matches!(c, '"' | ')' | ']' | '}'));
+        let next = src[e.offset..].chars().next();
+        if after_value && next.is_some_and(starts_value) {
             d = d.with_help("is a `,` missing after the previous value?");
+        } else if let (Some(c @ (')' | ']' | '}')), Some(open)) = (next, innermost) {
+            let b = src[open.bracket..].chars().next().unwrap_or('(');
+            if closing(b) != c {
+                d = d.with_related(
+                    span_location(source, open.bracket, open.bracket + 1),
+                    format!("this `{b}` is still open"),
+                );
+                d.help = Some(format!(
+                    "`{c}` cannot close the `{b}`: is a `{}` missing, or is this `{c}` one too many?",
+                    closing(b)
+                ));
+            } else if e.message.contains("after a list item") || b == '[' {
+                d.help = Some(format!("remove the extra `{c}`"));
+            }
         }
     }
     (d, e.offset)
+}
+
+/// Whether `c` can start a value (a name, a number, a string, a bracket).
+fn starts_value(c: char) -> bool {
+    c.is_alphanumeric() || matches!(c, '"' | '(' | '[' | '{' | '-' | '+' | '_' | '.' | '\'')
 }
 
 /// The closing bracket of `open`.
@@ -859,9 +892,7 @@ fn token_at(src: &str, pos: usize) -> (String, usize) {
     if c.is_alphanumeric() || c == '_' || ((c == '-' || c == '+' || c == '.') && rest.len() > 1) {
         let len: usize = rest
             .char_indices()
-            .take_while(|&(i, c)| {
-                c.is_alphanumeric() || c == '_' || c == '.' || (i == 0 && (c == '-' || c == '+'))
-            })
+            .take_while(|&(_, c)| c.is_alphanumeric() || matches!(c, '_' | '.' | '-' | '+'))
             .map(|(_, c)| c.len_utf8())
             .sum();
         if len > 0 {
@@ -932,7 +963,6 @@ fn is_syntax(e: &RonError) -> bool {
             | RonError::ExpectedNamedStructLike(_)
             | RonError::ExpectedUnit
             | RonError::ExpectedOption
-            | RonError::ExpectedIdentifier
             | RonError::IntegerOutOfBounds
             | RonError::ExpectedStructName(_)
     )
@@ -1094,9 +1124,37 @@ fn syntax(
             format!("unknown RON extension `{x}`"),
             "unknown extension".to_owned(),
         ),
-        RonError::InvalidEscape(m) => (
-            format!("invalid escape in string: {}", m.to_lowercase()),
-            "invalid escape".to_owned(),
+        RonError::InvalidEscape(m) => {
+            // ron's span starts before the escape: find the first escape from there that is
+            // not one of RON's.
+            let mut backslash = pos;
+            let mut chars = src[pos.min(src.len())..].char_indices();
+            while let Some((i, c)) = chars.next() {
+                if c == '\\' {
+                    match chars.next() {
+                        Some((_, 'n' | 'r' | 't' | '\\' | '"' | '\'' | '0' | 'x' | 'u' | '\n')) => {
+                        }
+                        _ => {
+                            backslash = pos + i;
+                            break;
+                        }
+                    }
+                }
+            }
+            let escape: String = src[backslash..].chars().take(2).collect();
+            return located(
+                source,
+                ErrorKind::Parse,
+                backslash,
+                backslash + escape.len(),
+                format!("invalid escape `{escape}` in a string: {}", m.to_lowercase()),
+            )
+            .with_label("invalid escape")
+            .with_help("write `\\\\` for a backslash, or `/` between folders; RON's escapes are \\n, \\r, \\t, \\\\, \\\", \\0, \\xNN and \\u{...}");
+        }
+        RonError::ExpectedIdentifier => (
+            format!("expected a field name, found {found}"),
+            "expected a field name".to_owned(),
         ),
         RonError::FloatUnderscore
         | RonError::UnderscoreAtBeginning
