@@ -397,10 +397,10 @@ fn check_loads(text: &str, base: &Path) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    // 3000 cases take about a second in a release build; set PROPTEST_CASES for a longer
-    // run.
+    // 10,000 cases each take well under a second in a release build; set PROPTEST_CASES for a
+    // longer run.
     #![proptest_config(ProptestConfig {
-        cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(3000),
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(10_000),
         failure_persistence: None,
         ..ProptestConfig::default()
     })]
