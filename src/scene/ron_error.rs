@@ -1325,19 +1325,29 @@ fn explain(
             outer,
         } => {
             let what = outer.as_deref().map_or("variant", type_words);
+            // Objects, shaders and lights come in kinds; a handedness or a sample pattern is
+            // one of a few words.
+            let kinds = matches!(what, "object" | "shader" | "light" | "variant");
             let name_end = start + found.len().min(src.len() - start);
-            let mut d = located(
-                source,
-                ErrorKind::Parse,
-                start,
-                name_end,
-                format!("unknown {what} kind `{found}`"),
-            )
-            .with_label(format!("not {} {what} kind", article(what)));
+            let (message, label) = if kinds {
+                (
+                    format!("unknown {what} kind `{found}`"),
+                    format!("not {} {what} kind", article(what)),
+                )
+            } else {
+                let words: Vec<String> = expected.iter().map(|e| format!("`{e}`")).collect();
+                (
+                    format!("unknown {what} `{found}`"),
+                    format!("expected {}", words.join(" or ")),
+                )
+            };
+            let mut d =
+                located(source, ErrorKind::Parse, start, name_end, message).with_label(label);
             if found == "Some" {
                 d = d.with_help("`Some(...)` is not needed here: write the value itself");
             } else {
                 d = match expected {
+                    _ if !kinds => d,
                     [only] => d.with_note(format!("the only {what} kind is `{only}`")),
                     _ => d.with_note(format!("expected one of {}", list_names(expected))),
                 };
