@@ -48,11 +48,16 @@ pub fn eprint_diagnostics(diagnostics: &[Diagnostic], color: When) {
 
 /// Writes the human format's closing line for one scene file, such as
 /// `error: 2 errors, 1 warning in scenes/bad.ron`; nothing when there is nothing to sum up
-/// (no diagnostics, or only a file that could not be read).
-pub fn write_summary(out: &mut impl Write, file: &str, diagnostics: &[Diagnostic], style: Style) {
+/// (no diagnostics, or only a file that could not be read). Returns whether it wrote one.
+pub fn write_summary(
+    out: &mut impl Write,
+    file: &str,
+    diagnostics: &[Diagnostic],
+    style: Style,
+) -> bool {
     let located = diagnostics.iter().any(|d| d.location.is_some());
     if diagnostics.is_empty() || !located {
-        return;
+        return false;
     }
     let errors = diagnostics.iter().any(Diagnostic::is_error);
     let line = render_title(
@@ -61,6 +66,7 @@ pub fn write_summary(out: &mut impl Write, file: &str, diagnostics: &[Diagnostic
         style,
     );
     let _ = writeln!(out, "{line}");
+    true
 }
 
 /// Prints a one-line error (`ronray: error: ...`) to standard error.
