@@ -132,9 +132,40 @@ impl Bvh {
     /// Builds a BVH over items with boxes `bounds` (item `i` has box `bounds[i]`).
     #[must_use]
     pub fn build(bounds: &[Aabb], method: SplitMethod) -> Self {
+        Self::build_with(bounds.len(), |i| bounds[i], method)
+    }
+
+    /// Builds a BVH over `n` items, item `i` having the box `bounds(i)` (without a list of
+    /// boxes in memory, for big meshes).
+    #[must_use]
+    pub fn build_with(
+        n: usize,
+        bounds: impl Fn(usize) -> Aabb + Sync,
+        method: SplitMethod,
+    ) -> Self {
+        Self::build_items(n, bounds, method, false)
+    }
+
+    /// Like [`Self::build_with`], for items that are tested four at a time: the SAH
+    /// builder then fills leaves of four (the spec builder's rule has no costs to weigh).
+    #[must_use]
+    pub fn build_packed(
+        n: usize,
+        bounds: impl Fn(usize) -> Aabb + Sync,
+        method: SplitMethod,
+    ) -> Self {
+        Self::build_items(n, bounds, method, true)
+    }
+
+    fn build_items(
+        n: usize,
+        bounds: impl Fn(usize) -> Aabb + Sync,
+        method: SplitMethod,
+        packed: bool,
+    ) -> Self {
         let (nodes, items) = match method {
-            SplitMethod::Spec => spec::build(bounds),
-            SplitMethod::Sah => sah::build(bounds),
+            SplitMethod::Spec => spec::build(&(0..n).map(&bounds).collect::<Vec<_>>()),
+            SplitMethod::Sah => sah::build(n, bounds, packed),
         };
         Self {
             nodes,

@@ -173,6 +173,32 @@ impl Bvh4 {
         index as u32
     }
 
+    /// Renumbers every leaf: `f(first, count)` gives the new `first` of the leaf of
+    /// `count` items starting at item `first` (leaves visited in item order).
+    pub fn remap_leaves(&mut self, mut f: impl FnMut(u32, u16) -> u32) {
+        // (first item, count, where: None for the root, else (node, lane)).
+        type Leaf = (u32, u16, Option<(usize, usize)>);
+        let mut leaves: Vec<Leaf> = Vec::new();
+        if self.root.1 != EMPTY && self.root.1 > 0 {
+            leaves.push((self.root.0, self.root.1, None));
+        }
+        for (i, n) in self.nodes.iter().enumerate() {
+            for lane in 0..4 {
+                if n.count[lane] != EMPTY && n.count[lane] > 0 {
+                    leaves.push((n.child[lane], n.count[lane], Some((i, lane))));
+                }
+            }
+        }
+        leaves.sort_by_key(|l| l.0);
+        for (first, count, at) in leaves {
+            let new = f(first, count);
+            match at {
+                None => self.root.0 = new,
+                Some((i, lane)) => self.nodes[i].child[lane] = new,
+            }
+        }
+    }
+
     /// The number of wide nodes.
     #[must_use]
     pub fn len(&self) -> usize {
@@ -256,51 +282,58 @@ impl Bvh4 {
         let entries = &mut stack.entries;
         let mut top = 0usize;
         let mut node = root as usize;
-        loop {
+        'nodes: loop {
             let n = &self.nodes[node];
             let (t0, mut mask) = Self::test::<K>(n, &q4, t_min, t_max);
-            let t0 = t0.to_array();
-            // Collect the children entered, nearest first.
-            let mut hits = [(0u32, 0u16, 0f32); 4];
-            let mut k = 0;
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                if n.count[lane] == EMPTY {
-                    continue;
+            if mask != 0 {
+                let t0 = t0.to_array();
+                // The children entered, nearest first. (Empty slots have empty boxes, which
+                // no ray enters.)
+                let mut hits = [(0u32, 0u16, 0f32); 4];
+                let mut k = 0;
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    debug_assert!(n.count[lane] != EMPTY);
+                    let mut j = k;
+                    while j > 0 && hits[j - 1].2 > t0[lane] {
+                        hits[j] = hits[j - 1];
+                        j -= 1;
+                    }
+                    hits[j] = (n.child[lane], n.count[lane], t0[lane]);
+                    k += 1;
                 }
-                let mut j = k;
-                while j > 0 && hits[j - 1].2 > t0[lane] {
-                    hits[j] = hits[j - 1];
-                    j -= 1;
+                // Keep the others for later, farthest deepest; go on with the nearest.
+                for &(child, count, t) in hits[1..k].iter().rev() {
+                    entries[top] = Entry { child, count, t };
+                    top += 1;
                 }
-                hits[j] = (n.child[lane], n.count[lane], t0[lane]);
-                k += 1;
+                let (child, count, _) = hits[0];
+                if count == 0 {
+                    node = child as usize;
+                    continue 'nodes;
+                }
+                if let Some(t) = leaf(child, u32::from(count), t_max) {
+                    t_max = t;
+                }
             }
-            // Push all but the nearest, farthest first; go on with the nearest if it is
-            // an inner node, else test leaves as they come.
-            let mut next = None;
-            for &(child, count, t) in hits[..k].iter().rev() {
-                entries[top] = Entry { child, count, t };
-                top += 1;
-            }
-            while top > 0 {
+            // Next: the nearest pending child the ray may still reach before `t_max`.
+            loop {
+                if top == 0 {
+                    return t_max;
+                }
                 top -= 1;
                 let e = entries[top];
                 if e.t > t_max {
                     continue;
                 }
                 if e.count == 0 {
-                    next = Some(e.child as usize);
-                    break;
+                    node = e.child as usize;
+                    continue 'nodes;
                 }
                 if let Some(t) = leaf(e.child, u32::from(e.count), t_max) {
                     t_max = t;
                 }
-            }
-            match next {
-                Some(i) => node = i,
-                None => return t_max,
             }
         }
     }
@@ -334,7 +367,6 @@ impl Bvh4 {
                 let lane = mask.trailing_zeros() as usize;
                 mask &= mask - 1;
                 match n.count[lane] {
-                    EMPTY => {}
                     0 => {
                         entries[top] = Entry {
                             child: n.child[lane],

@@ -1,11 +1,12 @@
 //! Acceleration: the structure rays are traced against.
 //!
-//! Two levels: every mesh gets a BVH over its own triangles, and a top-level BVH holds the
-//! bounded objects (spheres, triangles, meshes). Unbounded planes have no box to put in a
-//! tree, so they are kept aside and tested directly. Each tree is built as a binary BVH
-//! (the spec's rule or SAH) and traced as its four-wide collapse ([`bvh4`]). The top level
-//! keeps its own compact copy of each sphere and triangle in leaf order, so a leaf's items
-//! sit side by side in memory; mesh triangles are reordered in place into leaf order.
+//! Two levels. Every mesh gets a BVH over its own triangles; above them, one BVH per kind
+//! of bounded object: the spheres, the single triangles, and the meshes (whose leaves lead
+//! into the meshes' own BVHs). Keeping kinds apart lets each layer store its primitives
+//! compactly in leaf order (a sphere in 16 bytes), which is what scenes of a hundred
+//! thousand spheres need. Unbounded planes have no box to put in a tree, so they are kept
+//! aside and tested directly. Each tree is built as a binary BVH (the spec's rule or SAH)
+//! and traced as its four-wide collapse ([`bvh4`]).
 
 pub mod bvh;
 pub mod bvh4;
@@ -16,24 +17,123 @@ pub use bvh::{Bvh, BvhStats, SplitMethod};
 pub use bvh4::Bvh4;
 
 use crate::geom::numerics::{Kernel, TriangleRay};
-use crate::geom::{Intersection, Plane, Ray, RayQuery, Shape, Sphere, Triangle};
+use crate::geom::sphere4::{Ray4, SpherePack};
+use crate::geom::{Aabb, Intersection, Plane, Ray, RayQuery, Shape, Sphere, Triangle};
 use crate::scene::Object;
 use glam::Vec2;
 
-/// A bounded primitive of the top level, with the index of its scene object.
-#[derive(Debug, Clone, Copy)]
-enum TopPrim {
-    Sphere(Sphere, u32),
-    Triangle(Triangle, u32),
-    Mesh(u32),
+/// Reorders `v` so that `v[k]` becomes the old `v[order[k]]`, following the permutation's
+/// cycles instead of copying (a million-triangle mesh is 36 MB).
+fn permute_in_place<T: Copy>(v: &mut [T], mut order: Vec<u32>) {
+    const DONE: u32 = u32::MAX;
+    for start in 0..v.len() {
+        if order[start] == DONE {
+            continue;
+        }
+        let first = v[start];
+        let mut k = start;
+        loop {
+            let from = order[k] as usize;
+            order[k] = DONE;
+            if from == start {
+                v[k] = first;
+                break;
+            }
+            v[k] = v[from];
+            k = from;
+        }
+    }
+}
+
+/// One kind of bounded primitive, in a BVH: the primitives in leaf order and, for each, its
+/// scene object.
+#[derive(Debug, Clone)]
+struct Layer<T> {
+    bvh: Bvh4,
+    items: Vec<T>,
+    objects: Vec<u32>,
+}
+
+impl<T> Default for Layer<T> {
+    fn default() -> Self {
+        Self {
+            bvh: Bvh4::default(),
+            items: Vec::new(),
+            objects: Vec::new(),
+        }
+    }
+}
+
+impl<T: Copy> Layer<T> {
+    fn build(
+        mut items: Vec<(T, u32)>,
+        bounds: impl Fn(&T) -> Aabb + Sync,
+        method: SplitMethod,
+    ) -> (Self, BvhStats)
+    where
+        T: Sync,
+    {
+        let mut bvh = Bvh::build_with(items.len(), |k| bounds(&items[k].0), method);
+        let order = bvh.make_items_contiguous();
+        let stats = bvh.stats();
+        permute_in_place(&mut items, order);
+        let (items, objects) = items.into_iter().unzip();
+        (
+            Self {
+                bvh: Bvh4::from_binary(&bvh),
+                items,
+                objects,
+            },
+            stats,
+        )
+    }
+}
+
+/// The spheres, in packs of four for SIMD tests: a leaf's spheres fill one pack (or, from
+/// the spec builder, several), and each lane knows its scene object.
+#[derive(Debug, Clone, Default)]
+struct SphereLayer {
+    bvh: Bvh4,
+    packs: Vec<SpherePack>,
+    objects: Vec<u32>,
+}
+
+impl SphereLayer {
+    fn build(mut items: Vec<(Sphere, u32)>, method: SplitMethod) -> (Self, BvhStats) {
+        let mut bvh = Bvh::build_packed(items.len(), |k| items[k].0.bounds(), method);
+        let order = bvh.make_items_contiguous();
+        let stats = bvh.stats();
+        permute_in_place(&mut items, order);
+        let mut wide = Bvh4::from_binary(&bvh);
+        let mut packs = Vec::with_capacity(items.len().div_ceil(4));
+        let mut objects = Vec::with_capacity(packs.capacity() * 4);
+        wide.remap_leaves(|first, count| {
+            let first_pack = packs.len() as u32;
+            for chunk in items[first as usize..first as usize + count as usize].chunks(4) {
+                let spheres: Vec<Sphere> = chunk.iter().map(|(s, _)| *s).collect();
+                packs.push(SpherePack::new(&spheres));
+                objects.extend((0..4).map(|lane| chunk.get(lane).map_or(u32::MAX, |(_, o)| *o)));
+            }
+            first_pack
+        });
+        (
+            Self {
+                bvh: wide,
+                packs,
+                objects,
+            },
+            stats,
+        )
+    }
 }
 
 /// The scene's acceleration structure; the objects themselves stay in the scene.
 #[derive(Debug, Clone, Default)]
 pub struct Accel {
-    top: Bvh4,
-    prims: Vec<TopPrim>,
     planes: Vec<(Plane, u32)>,
+    spheres: SphereLayer,
+    triangles: Layer<Triangle>,
+    meshes: Layer<u32>,
     mesh_bvhs: Vec<Option<Bvh4>>,
     stats: AccelStats,
 }
@@ -50,8 +150,9 @@ pub struct Scratch {
 pub struct AccelStats {
     /// How the trees were built.
     pub method: &'static str,
-    /// The top-level BVH over the bounded objects (binary, as built).
-    pub top: BvhStats,
+    /// The BVHs over the bounded objects, by kind (`spheres`, `triangles`, `meshes`), for
+    /// the kinds the scene has (binary, as built).
+    pub layers: Vec<(&'static str, BvhStats)>,
     /// Each mesh's BVH, in object order: (object index, stats).
     pub meshes: Vec<(usize, BvhStats)>,
     /// Objects kept outside the trees (planes).
@@ -64,60 +165,53 @@ impl Accel {
     /// Builds the BVHs with `method`. Mesh triangles are reordered in place into leaf
     /// order, so leaves refer to contiguous runs of triangles.
     pub fn build(objects: &mut [Object], method: SplitMethod) -> Self {
-        let mut bounded = Vec::new();
         let mut planes = Vec::new();
+        let mut spheres = Vec::new();
+        let mut triangles = Vec::new();
+        let mut meshes = Vec::new();
         let mut mesh_bvhs = vec![None; objects.len()];
         let mut stats = AccelStats {
             method: method.name(),
             ..AccelStats::default()
         };
         for (i, object) in objects.iter_mut().enumerate() {
+            let index = i as u32;
             match &mut object.shape {
-                Shape::Plane(p) => {
-                    planes.push((*p, i as u32));
-                    continue;
-                }
+                Shape::Plane(p) => planes.push((*p, index)),
+                Shape::Sphere(s) => spheres.push((*s, index)),
+                Shape::Triangle(t) => triangles.push((*t, index)),
                 Shape::Mesh(mesh) => {
-                    let boxes: Vec<_> = mesh.triangles.iter().map(Triangle::bounds).collect();
-                    let mut bvh = Bvh::build(&boxes, method);
-                    drop(boxes);
+                    let tris = &mesh.triangles;
+                    let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
                     let order = bvh.make_items_contiguous();
-                    mesh.triangles = order.iter().map(|&k| mesh.triangles[k as usize]).collect();
+                    permute_in_place(&mut mesh.triangles, order);
                     stats.meshes.push((i, bvh.stats()));
                     let wide = Bvh4::from_binary(&bvh);
                     stats.wide_nodes += wide.len();
                     mesh_bvhs[i] = Some(wide);
+                    meshes.push((index, index));
                 }
-                Shape::Sphere(_) | Shape::Triangle(_) => {}
             }
-            bounded.push(i as u32);
         }
-        let boxes: Vec<_> = bounded
-            .iter()
-            .map(|&i| objects[i as usize].shape.bounds())
-            .collect();
-        let mut bvh = Bvh::build(&boxes, method);
-        let order = bvh.make_items_contiguous();
-        stats.top = bvh.stats();
+        let mut layer = |name: &'static str, n: usize, s: BvhStats, wide: usize| {
+            if n > 0 {
+                stats.layers.push((name, s));
+                stats.wide_nodes += wide;
+            }
+        };
+        let sphere_count = spheres.len();
+        let (spheres, s) = SphereLayer::build(spheres, method);
+        layer("spheres", sphere_count, s, spheres.bvh.len());
+        let (triangles, s) = Layer::build(triangles, Triangle::bounds, method);
+        layer("triangles", triangles.items.len(), s, triangles.bvh.len());
+        let (meshes, s) = Layer::build(meshes, |&object| objects_bounds(objects, object), method);
+        layer("meshes", meshes.items.len(), s, meshes.bvh.len());
         stats.unbounded = planes.len();
-        let top = Bvh4::from_binary(&bvh);
-        stats.wide_nodes += top.len();
-        let prims = order
-            .iter()
-            .map(|&k| {
-                let object = bounded[k as usize];
-                match &objects[object as usize].shape {
-                    Shape::Sphere(s) => TopPrim::Sphere(*s, object),
-                    Shape::Triangle(t) => TopPrim::Triangle(*t, object),
-                    Shape::Mesh(_) => TopPrim::Mesh(object),
-                    Shape::Plane(_) => unreachable!("planes are kept out of the tree"),
-                }
-            })
-            .collect();
         Self {
-            top,
-            prims,
             planes,
+            spheres,
+            triangles,
+            meshes,
             mesh_bvhs,
             stats,
         }
@@ -156,41 +250,82 @@ impl Accel {
         }
         let q = RayQuery::new(*ray);
         let Scratch { top, mesh } = scratch;
-        self.top
-            .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
-                let mut hit = None;
-                for prim in &self.prims[first as usize..(first + count) as usize] {
-                    let h = match *prim {
-                        TopPrim::Sphere(s, object) => {
-                            K::sphere(&s, ray, t_min, t_max).map(|t| Intersection {
-                                t,
-                                object,
-                                triangle: 0,
-                                bary: Vec2::ZERO,
-                            })
+        let spheres = &self.spheres;
+        if !spheres.packs.is_empty() {
+            let r4 = Ray4::new(ray);
+            t_max = spheres
+                .bvh
+                .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
+                    let mut hit = None;
+                    for p in first..first + count.div_ceil(4) {
+                        let (t, mut lanes) =
+                            K::sphere_pack(&spheres.packs[p as usize], &r4, t_min, t_max);
+                        // Lane order, each at most as far as the nearest so far: the same
+                        // winner as testing the spheres one by one.
+                        while lanes != 0 {
+                            let lane = lanes.trailing_zeros() as usize;
+                            lanes &= lanes - 1;
+                            if t[lane] <= t_max {
+                                t_max = t[lane];
+                                hit = Some(p as usize * 4 + lane);
+                            }
                         }
-                        TopPrim::Triangle(tri, object) => {
-                            K::triangle(tri.a, tri.b, tri.c, ray, t_min, t_max).map(|h| {
-                                Intersection {
+                    }
+                    let k = hit?;
+                    best = Some(Intersection {
+                        t: t_max,
+                        object: spheres.objects[k],
+                        triangle: 0,
+                        bary: Vec2::ZERO,
+                    });
+                    Some(t_max)
+                });
+        }
+        let triangles = &self.triangles;
+        if !triangles.items.is_empty() {
+            let tri_ray = TriangleRay::new(ray);
+            t_max =
+                triangles
+                    .bvh
+                    .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
+                        let mut hit = None;
+                        for k in first..first + count {
+                            let t = &triangles.items[k as usize];
+                            if let Some(h) =
+                                K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max)
+                            {
+                                t_max = h.t;
+                                hit = Some(Intersection {
                                     t: h.t,
-                                    object,
+                                    object: triangles.objects[k as usize],
                                     triangle: 0,
                                     bary: h.bary,
-                                }
-                            })
+                                });
+                            }
                         }
-                        TopPrim::Mesh(object) => {
-                            self.intersect_mesh::<K>(objects, object, &q, t_min, t_max, mesh)
-                        }
-                    };
-                    if let Some(h) = h {
+                        best = hit.or(best);
+                        hit.map(|h| h.t)
+                    });
+        }
+        let meshes = &self.meshes;
+        meshes
+            .bvh
+            .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
+                let mut hit = None;
+                for k in first..first + count {
+                    if let Some(h) = self.intersect_mesh::<K>(
+                        objects,
+                        meshes.items[k as usize],
+                        &q,
+                        t_min,
+                        t_max,
+                        mesh,
+                    ) {
                         t_max = h.t;
                         hit = Some(h);
                     }
                 }
-                if hit.is_some() {
-                    best = hit;
-                }
+                best = hit.or(best);
                 hit.map(|h| h.t)
             });
         best
@@ -227,9 +362,7 @@ impl Accel {
                     });
                 }
             }
-            if hit.is_some() {
-                found = hit;
-            }
+            found = hit.or(found);
             hit.map(|h| h.t)
         });
         found
@@ -256,34 +389,65 @@ impl Accel {
         }
         let q = RayQuery::new(*ray);
         let Scratch { top, mesh } = scratch;
-        self.top
+        let packs = &self.spheres.packs;
+        if !packs.is_empty() {
+            let r4 = Ray4::new(ray);
+            if self
+                .spheres
+                .bvh
+                .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
+                    packs[first as usize..(first + count.div_ceil(4)) as usize]
+                        .iter()
+                        .any(|p| K::sphere_pack(p, &r4, t_min, t_max).1 != 0)
+                })
+            {
+                return true;
+            }
+        }
+        let tri_ray = TriangleRay::new(ray);
+        let triangles = &self.triangles.items;
+        if !triangles.is_empty()
+            && self
+                .triangles
+                .bvh
+                .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
+                    triangles[first as usize..(first + count) as usize]
+                        .iter()
+                        .any(|t| {
+                            K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max).is_some()
+                        })
+                })
+        {
+            return true;
+        }
+        let meshes = &self.meshes.items;
+        self.meshes
+            .bvh
             .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                self.prims[first as usize..(first + count) as usize]
+                meshes[first as usize..(first + count) as usize]
                     .iter()
-                    .any(|prim| match *prim {
-                        TopPrim::Sphere(s, _) => K::sphere(&s, ray, t_min, t_max).is_some(),
-                        TopPrim::Triangle(t, _) => {
-                            K::triangle(t.a, t.b, t.c, ray, t_min, t_max).is_some()
-                        }
-                        TopPrim::Mesh(object) => {
-                            let (Shape::Mesh(m), Some(bvh)) = (
-                                &objects[object as usize].shape,
-                                self.mesh_bvhs[object as usize].as_ref(),
-                            ) else {
-                                return false;
-                            };
-                            let tri_ray = TriangleRay::new(ray);
-                            bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
-                                let tris = &m.triangles[first as usize..(first + count) as usize];
-                                tris.iter().any(|t| {
+                    .any(|&object| {
+                        let (Shape::Mesh(m), Some(bvh)) = (
+                            &objects[object as usize].shape,
+                            self.mesh_bvhs[object as usize].as_ref(),
+                        ) else {
+                            return false;
+                        };
+                        bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
+                            m.triangles[first as usize..(first + count) as usize]
+                                .iter()
+                                .any(|t| {
                                     K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max)
                                         .is_some()
                                 })
-                            })
-                        }
+                        })
                     })
             })
     }
+}
+
+fn objects_bounds(objects: &[Object], object: u32) -> Aabb {
+    objects[object as usize].shape.bounds()
 }
 
 #[cfg(test)]
@@ -302,6 +466,15 @@ mod tests {
         obj::parse(&path, &bytes, ShaderId(0), 25.0, Vec3::new(-3.0, 0.0, 0.0))
             .unwrap()
             .mesh
+    }
+
+    #[test]
+    fn permute_in_place_moves_each_item_to_its_new_place() {
+        let mut v: Vec<u32> = (0..10).map(|i| i * 10).collect();
+        let order = vec![3, 0, 9, 1, 2, 8, 4, 5, 7, 6];
+        let expect: Vec<u32> = order.iter().map(|&k| k * 10).collect();
+        permute_in_place(&mut v, order);
+        assert_eq!(v, expect);
     }
 
     #[test]

@@ -3,193 +3,346 @@
 //!
 //! Items are binned by their box centroids into 16 bins on all three axes in one pass; the
 //! split with the lowest estimated cost `C_trav + sum(area(child) / area(node) * n(child))`
-//! (in units of one item test) wins, unless a leaf is cheaper. The partition computes the
-//! children's boxes as it goes, so no pass over the items is spent on bounds. Subtrees of
-//! more than a few thousand items are built on both cores (rayon), each into its own node
-//! array, joined depth-first so that the first child of a node directly follows it.
+//! (in units of one item test) wins, unless a leaf is cheaper.
+//!
+//! The tree is written into an array of `2n - 1` slots, enough for any binary tree over
+//! `n` items: a node over `m` items owns `2m - 1` slots, its first child the `2k - 1` after
+//! it (for the `k` items that go left), its second child the rest. Subtrees therefore have
+//! disjoint slot ranges and are built on all cores (rayon) without locks or copies; a final
+//! pass closes the gaps that leaves of several items leave, keeping the depth-first order
+//! in which a node's first child directly follows it.
 
 use super::bvh::{MAX_DEPTH, Node};
 use crate::geom::Aabb;
-use glam::{UVec4, Vec4};
+use rayon::prelude::*;
+use wide::f32x4;
 
 /// The most items a leaf may hold (leaves may be larger only at the depth limit or when
 /// all centroids coincide).
 pub const MAX_LEAF: usize = 4;
 /// The cost of visiting a node, relative to intersecting one item.
 pub const TRAVERSAL_COST: f32 = 1.0;
+/// Bins per axis for large nodes; small nodes use [`SMALL_BINS`] (a node of a few items
+/// gains nothing from fine bins, and the bins' set-up and sweep are most of its cost).
 const BINS: usize = 16;
+const SMALL_BINS: usize = 4;
+/// Nodes with fewer items than this use [`SMALL_BINS`].
+const SMALL_NODE: usize = 128;
 /// Subtrees at least this large are built on another thread.
 const PARALLEL_THRESHOLD: usize = 8192;
+/// The mark of a slot no node was written to.
+const UNUSED: u32 = u32::MAX;
 
-/// An item's box, with its index in the `w` lane of `lo` (as bits: below 2^31 they never
-/// form a NaN, and `w` takes no part in any comparison).
+/// An item's box as two SIMD vectors, with its index in the spare lane of `lo` (as bits:
+/// below 2^31 they never form a NaN, and that lane takes no part in any decision).
 #[derive(Debug, Clone, Copy)]
 struct Item {
-    lo: Vec4,
-    hi: Vec4,
+    lo: f32x4,
+    hi: f32x4,
 }
 
 impl Item {
+    fn new(b: &Aabb, index: u32) -> Self {
+        Self {
+            lo: f32x4::from([b.min.x, b.min.y, b.min.z, f32::from_bits(index)]),
+            hi: f32x4::from([b.max.x, b.max.y, b.max.z, 0.0]),
+        }
+    }
+
     #[inline]
     fn index(&self) -> u32 {
-        self.lo.w.to_bits()
+        self.lo.to_array()[3].to_bits()
     }
 
     /// Twice the centroid (the factor cancels in binning).
     #[inline]
-    fn centroid2(&self) -> Vec4 {
+    fn centroid2(&self) -> f32x4 {
         self.lo + self.hi
     }
 }
 
-/// Running bounds: of boxes (`lo`, `hi`) and of doubled centroids (`clo`, `chi`).
+/// Running bounds of boxes (`lo`, `hi`) and of doubled centroids (`clo`, `chi`).
 #[derive(Debug, Clone, Copy)]
 struct Bounds {
-    lo: Vec4,
-    hi: Vec4,
-    clo: Vec4,
-    chi: Vec4,
+    lo: f32x4,
+    hi: f32x4,
+    clo: f32x4,
+    chi: f32x4,
 }
 
 impl Bounds {
-    const EMPTY: Bounds = Bounds {
-        lo: Vec4::INFINITY,
-        hi: Vec4::NEG_INFINITY,
-        clo: Vec4::INFINITY,
-        chi: Vec4::NEG_INFINITY,
-    };
+    fn empty() -> Self {
+        let inf = f32x4::splat(f32::INFINITY);
+        Self {
+            lo: inf,
+            hi: -inf,
+            clo: inf,
+            chi: -inf,
+        }
+    }
 
     #[inline]
     fn grow(&mut self, item: &Item) {
-        self.lo = self.lo.min(item.lo);
-        self.hi = self.hi.max(item.hi);
+        self.lo = self.lo.fast_min(item.lo);
+        self.hi = self.hi.fast_max(item.hi);
         let c = item.centroid2();
-        self.clo = self.clo.min(c);
-        self.chi = self.chi.max(c);
+        self.clo = self.clo.fast_min(c);
+        self.chi = self.chi.fast_max(c);
+    }
+
+    fn of(items: &[Item]) -> Self {
+        let mut b = Self::empty();
+        for item in items {
+            b.grow(item);
+        }
+        b
     }
 
     fn aabb(&self) -> Aabb {
-        Aabb::new(self.lo.truncate(), self.hi.truncate())
+        let (lo, hi) = (self.lo.to_array(), self.hi.to_array());
+        Aabb::new(
+            glam::Vec3::new(lo[0], lo[1], lo[2]),
+            glam::Vec3::new(hi[0], hi[1], hi[2]),
+        )
     }
 }
 
-fn area(lo: Vec4, hi: Vec4) -> f32 {
-    let e = (hi - lo).truncate();
-    if e.min_element() < 0.0 {
+fn area(lo: f32x4, hi: f32x4) -> f32 {
+    let e = (hi - lo).to_array();
+    if e[0] < 0.0 || e[1] < 0.0 || e[2] < 0.0 {
         return 0.0;
     }
-    2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
+    2.0 * (e[0] * e[1] + e[1] * e[2] + e[2] * e[0])
 }
 
-/// Builds the flattened nodes and the item order for items with boxes `bounds`.
-pub(crate) fn build(boxes: &[Aabb]) -> (Vec<Node>, Vec<u32>) {
-    assert!(boxes.len() < (1 << 31), "too many items for one BVH");
-    let mut items: Vec<Item> = boxes
-        .iter()
-        .enumerate()
-        .map(|(i, b)| Item {
-            lo: b.min.extend(f32::from_bits(i as u32)),
-            hi: b.max.extend(0.0),
-        })
-        .collect();
-    if items.is_empty() {
+/// Builds the flattened nodes and the item order for `n` items, item `i` having the box
+/// `bounds(i)`.
+///
+/// With `packed`, items are tested four at a time (SIMD packs): a leaf of up to four costs
+/// one test, and a child of `m` items costs `ceil(m / 4)`.
+pub(crate) fn build(
+    n: usize,
+    bounds: impl Fn(usize) -> Aabb + Sync,
+    packed: bool,
+) -> (Vec<Node>, Vec<u32>) {
+    assert!(n < (1 << 31), "too many items for one BVH");
+    if n == 0 {
         return (Vec::new(), Vec::new());
     }
-    let mut all = Bounds::EMPTY;
-    for item in &items {
-        all.grow(item);
-    }
-    let nodes = build_subtree(&mut items, 0, &all, 0);
+    let mut items: Vec<Item> = (0..n)
+        .into_par_iter()
+        .map(|i| Item::new(&bounds(i), i as u32))
+        .collect();
+    let all = Bounds::of(&items);
+    let mut slots = vec![Node::leaf(Aabb::EMPTY, UNUSED, 0); 2 * n - 1];
+    build_at(&mut items, 0, &all, 0, &mut slots, 0, packed);
     let order = items.iter().map(Item::index).collect();
-    (nodes, order)
+    drop(items);
+    (compact(slots), order)
 }
 
-/// Builds the subtree over `items` (which start at position `first` of the final order)
-/// into a node array of its own, root first.
-fn build_subtree(items: &mut [Item], first: usize, bounds: &Bounds, depth: usize) -> Vec<Node> {
-    let mut nodes = Vec::with_capacity(items.len() / 2 + 1);
-    build_into(items, first, bounds, depth, &mut nodes);
-    nodes
+fn is_unused(n: &Node) -> bool {
+    !n.is_leaf() && n.offset == UNUSED
 }
 
-fn build_into(
+/// Closes the gaps between the nodes, renumbering second-child links.
+fn compact(mut slots: Vec<Node>) -> Vec<Node> {
+    let mut new_index = vec![0u32; slots.len()];
+    let mut used = 0u32;
+    for (i, n) in slots.iter().enumerate() {
+        new_index[i] = used;
+        used += u32::from(!is_unused(n));
+    }
+    let mut w = 0;
+    for r in 0..slots.len() {
+        let mut n = slots[r];
+        if is_unused(&n) {
+            continue;
+        }
+        if !n.is_leaf() {
+            n.offset = new_index[n.offset as usize];
+        }
+        slots[w] = n;
+        w += 1;
+    }
+    slots.truncate(w);
+    slots.shrink_to_fit();
+    slots
+}
+
+/// Writes the subtree over `items` (at position `first` of the final order) into `slots`,
+/// its root at `slots[0]`; `slots` holds exactly `2 * items.len() - 1` nodes, the first at
+/// absolute index `base`.
+/// What testing `m` items costs, in item tests.
+#[inline]
+fn items_cost(m: u32, packed: bool) -> f32 {
+    if packed {
+        m.div_ceil(4) as f32
+    } else {
+        m as f32
+    }
+}
+
+fn build_at(
     items: &mut [Item],
     first: usize,
     bounds: &Bounds,
     depth: usize,
-    nodes: &mut Vec<Node>,
+    slots: &mut [Node],
+    base: usize,
+    packed: bool,
 ) {
     let n = items.len();
     let node_box = bounds.aabb();
-    let leaf = |nodes: &mut Vec<Node>| nodes.push(Node::leaf(node_box, first as u32, n as u16));
     let fits = n <= u16::MAX as usize;
     if fits && (n <= 1 || depth >= MAX_DEPTH) {
-        return leaf(nodes);
+        slots[0] = Node::leaf(node_box, first as u32, n as u16);
+        return;
     }
-    let split = best_split(items, bounds);
-    let (axis, mid) = match split {
-        Some(s) if !(n <= MAX_LEAF && n as f32 <= s.cost) => (s.axis, s.partition(items)),
-        // A leaf is cheaper, if it may be one.
-        Some(_) => return leaf(nodes),
+    let leaf_cost = items_cost(n as u32, packed);
+    if n <= SORTED_NODE {
+        // Few items: sort them along the widest centroid axis and try every cut.
+        match sorted_split(items, bounds, packed) {
+            Some((axis, mid, cost)) if !(n <= MAX_LEAF && leaf_cost <= cost) => {
+                return split_at(
+                    items, first, depth, slots, base, node_box, axis, mid, packed,
+                );
+            }
+            _ if fits => {
+                slots[0] = Node::leaf(node_box, first as u32, n as u16);
+                return;
+            }
+            _ => {}
+        }
+    }
+    let (axis, mid) = match best_split(items, bounds, packed) {
+        Some(s) if !(n <= MAX_LEAF && leaf_cost <= s.cost) => (s.axis, s.partition(items)),
+        // A leaf is cheaper, and may be one.
+        Some(_) => {
+            slots[0] = Node::leaf(node_box, first as u32, n as u16);
+            return;
+        }
         // All centroids coincide: nothing separates the items.
-        None if fits && n <= 64 => return leaf(nodes),
-        None => ((bounds.chi - bounds.clo).truncate().max_position(), n / 2),
+        None if fits && n <= 64 => {
+            slots[0] = Node::leaf(node_box, first as u32, n as u16);
+            return;
+        }
+        None => (0, n / 2),
     };
-    let (lo_items, hi_items) = items.split_at_mut(mid);
-    let (mut left, mut right) = (Bounds::EMPTY, Bounds::EMPTY);
-    for item in lo_items.iter() {
-        left.grow(item);
-    }
-    for item in hi_items.iter() {
-        right.grow(item);
-    }
-    let index = nodes.len();
-    nodes.push(Node::leaf(node_box, 0, 0)); // placeholder, replaced below
-    if n >= PARALLEL_THRESHOLD {
-        let (a, b) = rayon::join(
-            || build_subtree(lo_items, first, &left, depth + 1),
-            || build_subtree(hi_items, first + mid, &right, depth + 1),
-        );
-        let base = nodes.len();
-        append_shifted(nodes, a, base);
-        let second = nodes.len();
-        append_shifted(nodes, b, second);
-        nodes[index] = Node::inner(node_box, second as u32, axis as u8);
-    } else {
-        build_into(lo_items, first, &left, depth + 1, nodes);
-        let second = nodes.len();
-        build_into(hi_items, first + mid, &right, depth + 1, nodes);
-        nodes[index] = Node::inner(node_box, second as u32, axis as u8);
-    }
+    split_at(
+        items, first, depth, slots, base, node_box, axis, mid, packed,
+    );
 }
 
-/// Appends a subtree built on its own, renumbering its child links by `base`.
-fn append_shifted(nodes: &mut Vec<Node>, subtree: Vec<Node>, base: usize) {
-    nodes.extend(subtree.into_iter().map(|mut n| {
-        if !n.is_leaf() {
-            n.offset += base as u32;
+/// Writes an inner node whose children are `items[..mid]` and `items[mid..]`, and builds
+/// them (in parallel when large).
+#[allow(clippy::too_many_arguments)]
+fn split_at(
+    items: &mut [Item],
+    first: usize,
+    depth: usize,
+    slots: &mut [Node],
+    base: usize,
+    node_box: Aabb,
+    axis: usize,
+    mid: usize,
+    packed: bool,
+) {
+    let n = items.len();
+    let (lo_items, hi_items) = items.split_at_mut(mid);
+    let (lo_slots, hi_slots) = slots[1..].split_at_mut(2 * mid - 1);
+    let second = base + 2 * mid;
+    let (lo_base, hi_base) = (base + 1, second);
+    let go = |items: &mut [Item], first: usize, slots: &mut [Node], base: usize| {
+        let b = Bounds::of(items);
+        build_at(items, first, &b, depth + 1, slots, base, packed);
+    };
+    if n >= PARALLEL_THRESHOLD {
+        rayon::join(
+            || go(lo_items, first, lo_slots, lo_base),
+            || go(hi_items, first + mid, hi_slots, hi_base),
+        );
+    } else {
+        go(lo_items, first, lo_slots, lo_base);
+        go(hi_items, first + mid, hi_slots, hi_base);
+    }
+    // The root's slot comes before both children's ranges.
+    slots[0] = Node::inner(node_box, second as u32, axis as u8);
+}
+
+/// Nodes of at most this many items are split by sorting instead of binning.
+const SORTED_NODE: usize = 8;
+
+/// For a small node: sorts the items along the axis where their centroids spread most and
+/// returns the cheapest cut `(axis, mid, cost)`, or `None` if the centroids coincide.
+fn sorted_split(items: &mut [Item], bounds: &Bounds, packed: bool) -> Option<(usize, usize, f32)> {
+    let e = (bounds.chi - bounds.clo).to_array();
+    let axis = if e[0] >= e[1] && e[0] >= e[2] {
+        0
+    } else if e[1] >= e[2] {
+        1
+    } else {
+        2
+    };
+    if e[axis].is_nan() || e[axis] <= 0.0 {
+        return None;
+    }
+    let key = |i: &Item| i.centroid2().to_array()[axis];
+    items.sort_unstable_by(|a, b| key(a).total_cmp(&key(b)));
+    let n = items.len();
+    let mut right = [0f32; SORTED_NODE];
+    let inf = f32x4::splat(f32::INFINITY);
+    let (mut lo, mut hi) = (inf, -inf);
+    for k in (1..n).rev() {
+        lo = lo.fast_min(items[k].lo);
+        hi = hi.fast_max(items[k].hi);
+        right[k] = area(lo, hi);
+    }
+    let node_area = area(bounds.lo, bounds.hi).max(f32::MIN_POSITIVE);
+    let (mut lo, mut hi) = (inf, -inf);
+    let mut best: Option<(usize, usize, f32)> = None;
+    for k in 1..n {
+        lo = lo.fast_min(items[k - 1].lo);
+        hi = hi.fast_max(items[k - 1].hi);
+        let (l, r) = (
+            items_cost(k as u32, packed),
+            items_cost((n - k) as u32, packed),
+        );
+        let cost = TRAVERSAL_COST + (area(lo, hi) * l + right[k] * r) / node_area;
+        if best.is_none_or(|b| cost < b.2) {
+            best = Some((axis, k, cost));
         }
-        n
-    }));
+    }
+    best
 }
 
 /// A chosen split: items whose centroid falls in bins `<= bin` on `axis` go left.
 struct Split {
     axis: usize,
-    bin: u32,
-    lo: Vec4,
-    scale: Vec4,
+    bin: i32,
+    bins: usize,
+    lo: f32x4,
+    scale: f32x4,
     cost: f32,
+}
+
+/// The bins of the three axes for every item's centroid: `(c - lo) * scale`, clamped to
+/// the bin range before the conversion (so NaN and out-of-range values are harmless).
+#[inline(always)]
+fn bins_of(c: f32x4, lo: f32x4, scale: f32x4, bins: usize) -> [i32; 4] {
+    let last = f32x4::splat((bins - 1) as f32);
+    ((c - lo) * scale)
+        .fast_max(f32x4::ZERO)
+        .fast_min(last)
+        .fast_trunc_int()
+        .to_array()
 }
 
 impl Split {
     /// The same binning as [`best_split`], so each item goes where it was counted.
     #[inline]
     fn goes_left(&self, item: &Item) -> bool {
-        let b = ((item.centroid2() - self.lo) * self.scale)
-            .as_uvec4()
-            .min(UVec4::splat(BINS as u32 - 1));
-        b[self.axis] <= self.bin
+        bins_of(item.centroid2(), self.lo, self.scale, self.bins)[self.axis] <= self.bin
     }
 
     /// Moves the left items to the front; returns how many there are.
@@ -207,61 +360,121 @@ impl Split {
     }
 }
 
-/// The cheapest split over the three axes, if the centroids spread on any axis.
-fn best_split(items: &[Item], bounds: &Bounds) -> Option<Split> {
-    let extent = bounds.chi - bounds.clo;
-    let lo = bounds.clo;
-    // Axes without extent bin everything into bin 0 and are skipped below.
-    let scale = Vec4::select(
-        extent.cmpgt(Vec4::ZERO),
-        Vec4::splat(BINS as f32) / extent,
-        Vec4::ZERO,
-    );
-    let last = UVec4::splat(BINS as u32 - 1);
-    let mut bin_lo = [[Vec4::INFINITY; BINS]; 3];
-    let mut bin_hi = [[Vec4::NEG_INFINITY; BINS]; 3];
-    let mut bin_count = [[0u32; BINS]; 3];
-    for item in items {
-        // One conversion for all three axes; `as` saturates (NaN and negatives give 0).
-        let b = ((item.centroid2() - lo) * scale).as_uvec4().min(last);
-        for axis in 0..3 {
-            let k = b[axis] as usize;
-            bin_lo[axis][k] = bin_lo[axis][k].min(item.lo);
-            bin_hi[axis][k] = bin_hi[axis][k].max(item.hi);
-            bin_count[axis][k] += 1;
+/// Item counts and boxes of the `B` bins of the three axes.
+#[derive(Clone, Copy)]
+struct Bins<const B: usize> {
+    lo: [[f32x4; B]; 3],
+    hi: [[f32x4; B]; 3],
+    count: [[u32; B]; 3],
+}
+
+impl<const B: usize> Bins<B> {
+    fn new() -> Self {
+        Self {
+            lo: [[f32x4::splat(f32::INFINITY); B]; 3],
+            hi: [[f32x4::splat(f32::NEG_INFINITY); B]; 3],
+            count: [[0; B]; 3],
         }
     }
+
+    fn fill(&mut self, items: &[Item], lo: f32x4, scale: f32x4) {
+        for item in items {
+            let b = bins_of(item.centroid2(), lo, scale, B);
+            for (axis, &bin) in b.iter().take(3).enumerate() {
+                let k = (bin as usize).min(B - 1);
+                self.lo[axis][k] = self.lo[axis][k].fast_min(item.lo);
+                self.hi[axis][k] = self.hi[axis][k].fast_max(item.hi);
+                self.count[axis][k] += 1;
+            }
+        }
+    }
+
+    fn merge(mut self, o: &Self) -> Self {
+        for axis in 0..3 {
+            for k in 0..B {
+                self.lo[axis][k] = self.lo[axis][k].fast_min(o.lo[axis][k]);
+                self.hi[axis][k] = self.hi[axis][k].fast_max(o.hi[axis][k]);
+                self.count[axis][k] += o.count[axis][k];
+            }
+        }
+        self
+    }
+}
+
+/// The cheapest split over the three axes, if the centroids spread on any axis.
+fn best_split(items: &[Item], bounds: &Bounds, packed: bool) -> Option<Split> {
+    if items.len() < SMALL_NODE {
+        best_split_with::<SMALL_BINS>(items, bounds, packed)
+    } else {
+        best_split_with::<BINS>(items, bounds, packed)
+    }
+}
+
+fn best_split_with<const B: usize>(items: &[Item], bounds: &Bounds, packed: bool) -> Option<Split> {
+    let extent = (bounds.chi - bounds.clo).to_array();
+    let lo = bounds.clo;
+    // Axes without extent bin everything into bin 0 and are skipped below.
+    let scale_of = |e: f32| {
+        if e > 0.0 && e.is_finite() {
+            B as f32 / e
+        } else {
+            0.0
+        }
+    };
+    let scale = f32x4::from([
+        scale_of(extent[0]),
+        scale_of(extent[1]),
+        scale_of(extent[2]),
+        0.0,
+    ]);
+    let bins = if items.len() >= 4 * PARALLEL_THRESHOLD {
+        items
+            .par_chunks(PARALLEL_THRESHOLD)
+            .map(|chunk| {
+                let mut b = Bins::<B>::new();
+                b.fill(chunk, lo, scale);
+                b
+            })
+            .reduce(Bins::new, |a, b| a.merge(&b))
+    } else {
+        let mut b = Bins::<B>::new();
+        b.fill(items, lo, scale);
+        b
+    };
+    let scales = scale.to_array();
     let node_area = area(bounds.lo, bounds.hi).max(f32::MIN_POSITIVE);
     let mut best: Option<Split> = None;
-    for axis in 0..3 {
-        if scale[axis] == 0.0 || !scale[axis].is_finite() {
+    for (axis, &axis_scale) in scales.iter().take(3).enumerate() {
+        if axis_scale == 0.0 || !axis_scale.is_finite() {
             continue;
         }
-        let (blo, bhi, bcount) = (&bin_lo[axis], &bin_hi[axis], &bin_count[axis]);
+        let (blo, bhi, bcount) = (&bins.lo[axis], &bins.hi[axis], &bins.count[axis]);
         // Sweep from the right for the area and count of every right side.
-        let mut right = [(0f32, 0u32); BINS];
-        let (mut rlo, mut rhi, mut rcount) = (Vec4::INFINITY, Vec4::NEG_INFINITY, 0);
-        for k in (1..BINS).rev() {
-            rlo = rlo.min(blo[k]);
-            rhi = rhi.max(bhi[k]);
+        let mut right = [(0f32, 0u32); B];
+        let inf = f32x4::splat(f32::INFINITY);
+        let (mut rlo, mut rhi, mut rcount) = (inf, -inf, 0);
+        for k in (1..B).rev() {
+            rlo = rlo.fast_min(blo[k]);
+            rhi = rhi.fast_max(bhi[k]);
             rcount += bcount[k];
             right[k] = (area(rlo, rhi), rcount);
         }
-        let (mut llo, mut lhi, mut lcount) = (Vec4::INFINITY, Vec4::NEG_INFINITY, 0);
-        for k in 0..BINS - 1 {
-            llo = llo.min(blo[k]);
-            lhi = lhi.max(bhi[k]);
+        let (mut llo, mut lhi, mut lcount) = (inf, -inf, 0);
+        for k in 0..B - 1 {
+            llo = llo.fast_min(blo[k]);
+            lhi = lhi.fast_max(bhi[k]);
             lcount += bcount[k];
             let (r_area, r_count) = right[k + 1];
             if lcount == 0 || r_count == 0 {
                 continue;
             }
-            let cost = TRAVERSAL_COST
-                + (area(llo, lhi) * lcount as f32 + r_area * r_count as f32) / node_area;
+            let (l, r) = (items_cost(lcount, packed), items_cost(r_count, packed));
+            let cost = TRAVERSAL_COST + (area(llo, lhi) * l + r_area * r) / node_area;
             if best.as_ref().is_none_or(|b| cost < b.cost) {
                 best = Some(Split {
                     axis,
-                    bin: k as u32,
+                    bin: k as i32,
+                    bins: B,
                     lo,
                     scale,
                     cost,
@@ -286,11 +499,29 @@ mod tests {
             .collect()
     }
 
+    fn build_boxes(b: &[Aabb]) -> (Vec<Node>, Vec<u32>) {
+        build(b.len(), |i| b[i], false)
+    }
+
+    #[test]
+    fn packed_items_fill_leaves_of_four() {
+        let b = boxes(1000);
+        let (nodes, _) = build(b.len(), |i| b[i], true);
+        let leaves: Vec<u16> = nodes
+            .iter()
+            .filter(|n| n.is_leaf())
+            .map(|n| n.count)
+            .collect();
+        assert!(leaves.iter().all(|&c| c <= 4));
+        let mean = 1000.0 / leaves.len() as f32;
+        assert!(mean > 2.5, "packed leaves hold {mean} items on average");
+    }
+
     #[test]
     fn every_item_lands_in_exactly_one_leaf() {
-        for n in [1, 2, 3, 9, 100, 5000, 20_000] {
+        for n in [1, 2, 3, 9, 100, 5000, 40_000] {
             let b = boxes(n);
-            let (nodes, items) = build(&b);
+            let (nodes, items) = build_boxes(&b);
             let mut seen = items.clone();
             seen.sort_unstable();
             assert_eq!(seen, (0..n as u32).collect::<Vec<_>>());
@@ -300,19 +531,24 @@ mod tests {
                 .map(|n| n.count as usize)
                 .sum();
             assert_eq!(leaf_items, n);
+            assert!(
+                nodes.iter().all(|n| !is_unused(n)),
+                "gaps left after compaction"
+            );
         }
     }
 
     #[test]
     fn node_boxes_contain_their_children_and_items() {
-        let b = boxes(20_000);
-        let (nodes, items) = build(&b);
+        let b = boxes(40_000);
+        let (nodes, items) = build_boxes(&b);
         for (i, n) in nodes.iter().enumerate() {
             if n.is_leaf() {
                 for &k in &items[n.offset as usize..(n.offset + u32::from(n.count)) as usize] {
                     assert_eq!(n.bounds.union(b[k as usize]), n.bounds);
                 }
             } else {
+                assert!(n.offset as usize > i + 1 && (n.offset as usize) < nodes.len());
                 let (a, c) = (nodes[i + 1].bounds, nodes[n.offset as usize].bounds);
                 assert_eq!(a.union(c), n.bounds, "node {i}");
             }
@@ -322,8 +558,15 @@ mod tests {
     #[test]
     fn identical_boxes_do_not_recurse_forever() {
         let b = vec![Aabb::new(Vec3::ZERO, Vec3::ONE); 1000];
-        let (nodes, items) = build(&b);
+        let (nodes, items) = build_boxes(&b);
         assert_eq!(items.len(), 1000);
         assert!(nodes.iter().all(|n| !n.is_leaf() || n.count <= 64));
+    }
+
+    #[test]
+    fn item_index_survives_the_spare_lane() {
+        for i in [0u32, 1, 12345, (1 << 31) - 1] {
+            assert_eq!(Item::new(&Aabb::new(Vec3::ZERO, Vec3::ONE), i).index(), i);
+        }
     }
 }

@@ -4,6 +4,7 @@
 //! 1 an invalid scene (or differing images), 2 a usage or I/O error.
 
 pub mod args;
+pub mod bench;
 pub mod compare;
 pub mod render;
 pub mod report;
@@ -56,6 +57,7 @@ pub fn run(args: Args) -> Outcome {
         Command::Render(a) => render::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Schema(a) => schema::run(&a),
+        Command::Bench(a) => bench::run(&a),
         Command::Compare(a) => compare::run(&a),
     }
 }

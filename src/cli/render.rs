@@ -36,6 +36,8 @@ pub struct RenderStats {
     pub time: PhaseTimes,
     /// Seconds from start to finish.
     pub total_s: f64,
+    /// Peak resident memory of the process, in MB (where the system tells).
+    pub peak_rss_mb: Option<f64>,
 }
 
 /// Runs `ronray render`.
@@ -119,6 +121,7 @@ pub fn run(args: &RenderArgs) -> Outcome {
             write_s,
         },
         total_s: start.elapsed().as_secs_f64(),
+        peak_rss_mb: crate::render::stats::peak_rss_bytes().map(|b| b as f64 / 1e6),
     };
     if args.stats {
         print_stats(&stats);
@@ -181,7 +184,9 @@ fn print_stats(s: &RenderStats) {
         "bvh     {} builder; {} unbounded objects (planes) kept outside the trees",
         b.method, b.unbounded
     );
-    tree("        top level", &b.top);
+    for (kind, layer) in &b.layers {
+        tree(&format!("        {kind}"), layer);
+    }
     for (object, m) in &b.meshes {
         tree(&format!("        objects[{object}] mesh"), m);
     }
@@ -190,6 +195,9 @@ fn print_stats(s: &RenderStats) {
         "time    load {:.3} s, build {:.3} s, render {:.3} s, write {:.3} s, total {:.3} s",
         t.load_s, t.build_s, t.render_s, t.write_s, s.total_s
     );
+    if let Some(mb) = s.peak_rss_mb {
+        println!("memory  peak {mb:.1} MB");
+    }
     let secs = t.render_s.max(1e-9);
     println!(
         "speed   {:.2} Mrays/s ({:.2} M primary/s)",

@@ -13,6 +13,7 @@ pub mod plane;
 pub mod ray;
 pub mod robust;
 pub mod sphere;
+pub mod sphere4;
 pub mod triangle;
 
 pub use bbox::Aabb;

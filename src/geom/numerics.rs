@@ -11,6 +11,7 @@ use super::bbox::Aabb;
 use super::plane::Plane;
 use super::ray::{Ray, RayQuery};
 use super::sphere::Sphere;
+use super::sphere4::{Ray4, SpherePack};
 use super::triangle::{
     TriangleHit, WatertightRay, intersect_moller_trumbore, intersect_watertight,
     intersect_watertight_prepared,
@@ -188,6 +189,16 @@ pub trait Kernel: Copy + Default + Send + Sync + 'static {
             b.intersect(q, t_min, t_max).is_some()
         } else {
             b.intersect_naive(q, t_min, t_max).is_some()
+        }
+    }
+
+    /// Ray/sphere tests of a pack of four: the roots and the lanes that hit.
+    #[inline(always)]
+    fn sphere_pack(p: &SpherePack, ray: &Ray4, t_min: f32, t_max: f32) -> ([f32; 4], u32) {
+        if Self::NUMERICS.stable_spheres {
+            p.intersect(ray, t_min, t_max)
+        } else {
+            p.intersect_naive(ray, t_min, t_max)
         }
     }
 

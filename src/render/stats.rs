@@ -38,3 +38,13 @@ pub struct PhaseTimes {
     /// Encoding and writing the image.
     pub write_s: f64,
 }
+
+/// The process's peak resident memory so far, in bytes (Linux: `VmHWM` of
+/// `/proc/self/status`; `None` elsewhere).
+#[must_use]
+pub fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
