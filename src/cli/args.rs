@@ -33,6 +33,13 @@ pub enum Command {
     Validate(ValidateArgs),
     /// Print the JSON Schema of the scene format.
     Schema(SchemaArgs),
+    /// Time renders of the benchmark scenes, and cast rays at the bunny.
+    ///
+    /// Each scene is rendered by a child `ronray render` process (whole-process wall time,
+    /// per-phase times, rays, peak memory; the median of --runs). Then one thread casts
+    /// every camera ray of the bunny scene, and as many random rays, and reports rays per
+    /// second. The benchmark scenes' big models come from `bench/setup.sh`.
+    Bench(BenchArgs),
     /// Compare two images: print how they differ, and check limits.
     ///
     /// Prints the mean absolute difference, the RMSE, the PSNR, the largest channel
@@ -130,6 +137,32 @@ pub struct ValidateArgs {
     /// How diagnostics are coloured (human format only).
     #[arg(long, value_enum, default_value_t = When::Auto, value_name = "WHEN")]
     pub color: When,
+}
+
+/// `ronray bench`.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Scenes to time (default: every scenes/bench/*.ron).
+    #[arg(value_name = "SCENE")]
+    pub scenes: Vec<PathBuf>,
+    /// Render threads (default: every core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// Runs per scene; the median is shown.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub runs: usize,
+    /// Only the ray-casting benchmark.
+    #[arg(long, conflicts_with = "no_rays")]
+    pub rays_only: bool,
+    /// Skip the ray-casting benchmark.
+    #[arg(long)]
+    pub no_rays: bool,
+    /// The scene the ray-casting benchmark uses.
+    #[arg(long, default_value = "scenes/bench/bunny.ron", value_name = "SCENE")]
+    pub ray_scene: PathBuf,
+    /// Also write the figures as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
 }
 
 /// `ronray schema`.
@@ -298,6 +331,36 @@ mod tests {
         assert_eq!(v.scenes.len(), 2);
         assert_eq!(v.format, Format::Json);
         assert!(parse(&["validate"]).is_err());
+    }
+
+    #[test]
+    fn bench_takes_scenes_runs_and_threads() {
+        let a = parse(&[
+            "bench",
+            "a.ron",
+            "--runs",
+            "5",
+            "--threads",
+            "2",
+            "--no-rays",
+        ])
+        .unwrap();
+        let Command::Bench(b) = a.command else {
+            panic!("not bench")
+        };
+        assert_eq!(
+            (b.scenes.len(), b.runs, b.threads, b.no_rays),
+            (1, 5, Some(2), true)
+        );
+        assert!(parse(&["bench", "--rays-only", "--no-rays"]).is_err());
+        let a = parse(&["bench"]).unwrap();
+        let Command::Bench(b) = a.command else {
+            panic!("not bench")
+        };
+        assert_eq!(
+            (b.runs, b.ray_scene),
+            (3, PathBuf::from("scenes/bench/bunny.ron"))
+        );
     }
 
     #[test]

@@ -259,14 +259,57 @@ fn map_chunks_indexed<T: Send>(
         .collect()
 }
 
-/// The keyword of a line: its first word.
+/// The lines of `text`, cut at each `\n` by a plain byte search (a `\r` before it stays,
+/// and is whitespace to every reader of a line); as `str::lines`, no empty last line.
 #[inline]
-fn keyword(line: &str) -> Option<&str> {
-    line.split_ascii_whitespace().next()
+fn lines(text: &str) -> Lines<'_> {
+    Lines { text, pos: 0 }
+}
+
+struct Lines<'a> {
+    text: &'a str,
+    pos: usize,
+}
+
+impl<'a> Iterator for Lines<'a> {
+    type Item = &'a str;
+
+    #[inline]
+    fn next(&mut self) -> Option<&'a str> {
+        let bytes = self.text.as_bytes();
+        if self.pos >= bytes.len() {
+            return None;
+        }
+        let end = bytes[self.pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |i| self.pos + i);
+        // `\n` is ASCII, so both ends are char boundaries.
+        let line = &self.text[self.pos..end];
+        self.pos = end + 1;
+        Some(line)
+    }
+}
+
+/// Whether a line's first word is exactly `v`.
+#[inline]
+fn is_vertex_line(line: &str) -> bool {
+    let b = line.trim_start().as_bytes();
+    b.first() == Some(&b'v') && b.get(1).is_none_or(|c| c.is_ascii_whitespace())
 }
 
 fn count_vertices(text: &str) -> usize {
-    text.lines().filter(|l| keyword(l) == Some("v")).count()
+    lines(text).filter(|l| is_vertex_line(l)).count()
+}
+
+/// The vertex index at the start of a face corner (`7`, `7/2`, `-1//3`).
+#[inline]
+fn corner_index(w: &str) -> Option<i64> {
+    let head = match w.as_bytes().iter().position(|&b| b == b'/') {
+        Some(i) => &w[..i],
+        None => w,
+    };
+    head.parse().ok()
 }
 
 /// What a chunk holds: its vertices (transformed) and its triangles (0-based indices into
@@ -328,7 +371,7 @@ fn parse_chunk(
     let mut vertices = Vec::new();
     let mut faces = Vec::new();
     let mut corners: Vec<u32> = Vec::with_capacity(8);
-    for (i, line) in text.lines().enumerate() {
+    for (i, line) in lines(text).enumerate() {
         let mut words = line.split_ascii_whitespace();
         match words.next() {
             Some("v") => {
@@ -360,8 +403,7 @@ fn parse_chunk(
                 let seen = first_vertex + vertices.len();
                 for (k, w) in words.enumerate() {
                     let word = Some(k + 1);
-                    let index_text = w.split('/').next().unwrap_or("");
-                    let Ok(index) = index_text.parse::<i64>() else {
+                    let Some(index) = corner_index(w) else {
                         return Err(error(
                             i,
                             word,

@@ -139,8 +139,9 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for NamedMap<T> {
                 mut map: A,
             ) -> Result<Self::Value, A::Error> {
                 let mut entries: Vec<(String, T)> = Vec::new();
+                let mut seen = std::collections::HashSet::new();
                 while let Some(name) = map.next_key::<String>()? {
-                    if entries.iter().any(|(n, _)| *n == name) {
+                    if !seen.insert(name.clone()) {
                         return Err(serde::de::Error::custom(format!(
                             "shader `{name}` is defined twice"
                         )));
