@@ -112,12 +112,16 @@ def main():
     d["lights"] = [{"pos": [20, 60, 40], "color": [1, 1, 1]}]
     d["objects"] = [o for o in d["objects"] if o["type"] != "plane"]
     d["materials"]["debris"] = {"color": [0.9, 0.35, 0.2], "kd": 0.7, "ks": 0.3, "shininess": 20}
+    # A triangle's UV is its barycentrics, so a checkerboard on a huge triangle is one tile:
+    # the floor gets a plain colour instead.
+    d["materials"]["floor"] = {"color": [0.8, 0.8, 0.8], "kd": 0.8, "ks": 0.0, "shininess": 1}
+    del d["materials"]["ground"]
     s = 1.0e4
     y = -0.0032
     floor = [
-        '        Triangle(a: (%s, %s, %s), b: (%s, %s, %s), c: (%s, %s, %s), shader: "ground"),\n' % (
+        '        Triangle(a: (%s, %s, %s), b: (%s, %s, %s), c: (%s, %s, %s), shader: "floor"),\n' % (
             fmt(-s), fmt(y), fmt(-s), fmt(s), fmt(y), fmt(-s), fmt(s), fmt(y), fmt(s)),
-        '        Triangle(a: (%s, %s, %s), b: (%s, %s, %s), c: (%s, %s, %s), shader: "ground"),\n' % (
+        '        Triangle(a: (%s, %s, %s), b: (%s, %s, %s), c: (%s, %s, %s), shader: "floor"),\n' % (
             fmt(-s), fmt(y), fmt(-s), fmt(s), fmt(y), fmt(s), fmt(-s), fmt(y), fmt(s)),
         '        Mesh(file: "../../models/generated/stadium-debris.obj", offset: (0, 0, 0), shader: "debris"),\n',
     ]
