@@ -5,7 +5,7 @@
 //! can be measured (`ronray render --numerics`, README "Numerical robustness"). The tracer
 //! and the accelerator are generic over a [`Kernel`], a type whose constants say which
 //! method to use, so the choice costs nothing per ray: each configuration is its own
-//! monomorphised copy of the hot path, picked once per render by [`with_kernel!`].
+//! monomorphised copy of the hot path, picked once per render by [`crate::with_kernel!`].
 
 use super::bbox::Aabb;
 use super::plane::Plane;

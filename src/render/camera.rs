@@ -68,7 +68,7 @@ impl Camera {
         self.position
     }
 
-    /// The ray through the normalised film point `(x, y)` in [0,1]^2, `y = 0` the top row.
+    /// The ray through the normalised film point `(x, y)` in `[0, 1]^2`, `y = 0` the top row.
     #[inline]
     #[must_use]
     pub fn ray(&self, x: f32, y: f32) -> Ray {

@@ -1,6 +1,6 @@
 //! Scenes: the RON format, loading, validation and diagnostics.
 //!
-//! The path of a scene file: [`load`] reads the text and parses it into the [`format`]
+//! The path of a scene file: [`load()`] reads the text and parses it into the [`mod@format`]
 //! types; [`build`] hands every value to the [`crate::factory`] layer, which checks it and
 //! makes geometry, shaders and lights; problems come back as [`Diagnostic`]s located at
 //! the value's line and column ([`outline`]) and rendered like rustc's ([`diagnostic`]).
