@@ -115,7 +115,10 @@ impl Aabb {
     /// NaN-safe by construction (Ize, "Robust BVH Ray Traversal"): a direction component of
     /// ±0 with the origin on a slab plane gives `0 * inf = NaN`, which `f32::max`/`min`
     /// ignore, so that axis does not cut the interval. The far distance is enlarged by
-    /// `1 + 2 gamma(3)` so that rounding never culls a box the ray touches.
+    /// `1 + 2 gamma(3)` so that rounding never culls a box the ray touches, and the near
+    /// distance shrunk by `1 - 2 gamma(3)` so that a box is not culled against the best hit
+    /// so far (`t_max`) when a primitive inside it reports a hit a few ulps nearer than the
+    /// box's own rounded entry distance (two coplanar surfaces, say).
     #[inline]
     #[must_use]
     pub fn intersect(&self, q: &RayQuery, t_min: f32, t_max: f32) -> Option<(f32, f32)> {
@@ -129,7 +132,7 @@ impl Aabb {
             } else {
                 (self.min[axis], self.max[axis])
             };
-            let near = (lo - o) * inv;
+            let near = (lo - o) * inv * (1.0 - 2.0 * gamma(3));
             let far = (hi - o) * inv * (1.0 + 2.0 * gamma(3));
             // `max`/`min` return the non-NaN operand: a NaN slab leaves the interval alone.
             t0 = t0.max(near);

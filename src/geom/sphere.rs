@@ -2,7 +2,7 @@
 
 use super::bbox::Aabb;
 use super::ray::Ray;
-use super::robust::{gamma, is_zero};
+use super::robust::{gamma, is_zero, next_float_down, next_float_up};
 use super::{canonical_bits, canonical_vec, vec_approx_eq};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -36,12 +36,24 @@ impl Sphere {
         self.radius
     }
 
-    /// `center -/+ (r, r, r)`.
+    /// `center -/+ (r, r, r)`, each corner rounded one float outwards, so that the box
+    /// contains the whole sphere even when rounding `c -/+ r` to nearest would lose part of
+    /// it (a radius below the spacing of floats at the centre: a 1e-6 sphere at 1e6).
     #[must_use]
     pub fn bounds(&self) -> Aabb {
+        let lo = self.center - Vec3::splat(self.radius);
+        let hi = self.center + Vec3::splat(self.radius);
         Aabb::new(
-            self.center - Vec3::splat(self.radius),
-            self.center + Vec3::splat(self.radius),
+            Vec3::new(
+                next_float_down(lo.x),
+                next_float_down(lo.y),
+                next_float_down(lo.z),
+            ),
+            Vec3::new(
+                next_float_up(hi.x),
+                next_float_up(hi.y),
+                next_float_up(hi.z),
+            ),
         )
     }
 
@@ -201,12 +213,15 @@ mod tests {
     }
 
     #[test]
-    fn bounds_are_center_plus_minus_radius() {
+    fn bounds_are_center_plus_minus_radius_rounded_outwards() {
         let s = Sphere::new(Vec3::new(1.0, 2.0, 3.0), 0.5);
-        assert_eq!(
-            s.bounds(),
-            Aabb::new(Vec3::new(0.5, 1.5, 2.5), Vec3::new(1.5, 2.5, 3.5))
-        );
+        let b = s.bounds();
+        assert_eq!(b.min, Vec3::new(0.5, 1.5, 2.5).map(next_float_down));
+        assert_eq!(b.max, Vec3::new(1.5, 2.5, 3.5).map(next_float_up));
+        // A radius far below the spacing of floats at the centre still gets a box around it.
+        let s = Sphere::new(Vec3::new(1e6, 0.0, 0.0), 1e-6);
+        let b = s.bounds();
+        assert!(b.min.x < 1e6 && b.max.x > 1e6);
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::bbox::Aabb;
 use super::ray::Ray;
 use super::robust::{gamma, is_zero};
 use super::{canonical_vec, vec_approx_eq};
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 use std::hash::{Hash, Hasher};
 
 /// A triangle with corners `a`, `b`, `c`.
@@ -51,17 +51,41 @@ impl Triangle {
         (self.c - self.a).cross(self.b - self.a)
     }
 
-    /// The unit geometric normal `normalize((c - a) x (b - a))`.
-    #[must_use]
-    pub fn normal(&self) -> Vec3 {
-        self.scaled_normal().normalize_or(Vec3::Y)
+    /// `(c - a) x (b - a)` in f64, with its edges: for any finite corners neither the
+    /// products nor the squared length can overflow or underflow, and the direction is
+    /// accurate to about 1e-16 relative to `|c - a| |b - a|`.
+    fn scaled_normal_f64(&self) -> (DVec3, DVec3, DVec3) {
+        let (a, b, c) = (self.a.as_dvec3(), self.b.as_dvec3(), self.c.as_dvec3());
+        let (e1, e2) = (b - a, c - a);
+        (e2.cross(e1), e1, e2)
     }
 
-    /// Whether the triangle has (numerically) no area: its normal cannot be normalised.
+    /// The unit geometric normal `normalize((c - a) x (b - a))`, computed in f64 so that it
+    /// is right for slivers and for triangles whose f32 cross product would overflow (edges
+    /// longer than about 1e19) or underflow (shorter than about 1e-19); `(0, 1, 0)` for a
+    /// degenerate triangle.
+    #[must_use]
+    pub fn normal(&self) -> Vec3 {
+        let (n, _, _) = self.scaled_normal_f64();
+        let len = n.length();
+        if len > 0.0 && len.is_finite() {
+            (n / len).as_vec3()
+        } else {
+            Vec3::Y
+        }
+    }
+
+    /// Whether the triangle has no area: a corner is not finite, or the corners lie on one
+    /// line up to the rounding of the f64 cross product (`|(c - a) x (b - a)|` at most
+    /// `4 eps_f64 |b - a| |c - a|`, a sine below 1e-15), so that no normal direction can be
+    /// told. The test is scale-free: a triangle of any size, 1e-30 or 1e30, with a
+    /// well-defined normal is kept.
     #[must_use]
     pub fn is_degenerate(&self) -> bool {
-        let n = self.scaled_normal();
-        !(n.length_squared().is_normal() && n.is_finite())
+        let (n, e1, e2) = self.scaled_normal_f64();
+        // Written so that NaN (a corner not finite) counts as degenerate.
+        let resolved = n.length() > 4.0 * f64::EPSILON * e1.length() * e2.length();
+        !resolved
     }
 
     /// The watertight ray/triangle test (Woop, Benthin, Wald 2013, as in pbrt-v4): the
@@ -260,15 +284,20 @@ pub fn intersect_watertight_prepared(
     p1.z *= w.sz;
     p2.z *= w.sz;
     let t_scaled = e0 * p0.z + e1 * p1.z + e2 * p2.z;
-    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
+    // Early outs before the division, loosened by 8 ulps so that they never refuse a t
+    // that the division below puts inside [t_min, t_max]: a hit one ulp nearer than the
+    // best so far must not be lost to the rounding of `t_max * det`. The range itself is
+    // checked on t, exactly.
+    let t_max_det = t_max * det * (1.0 + 4.0 * f32::EPSILON);
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max_det) {
         return None;
     }
-    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max_det) {
         return None;
     }
     let inv_det = 1.0 / det;
     let t = t_scaled * inv_det;
-    if t < t_min {
+    if t < t_min || t > t_max {
         return None;
     }
     // Refuse t that is not certainly positive given the rounding of the computation above
@@ -380,6 +409,38 @@ mod tests {
     }
 
     #[test]
+    fn a_hit_just_inside_t_max_is_kept() {
+        // Whatever t_max is, the test reports t exactly when t <= t_max: the early out on
+        // t_max * det must not round a hit one ulp inside the range out of it.
+        let tri = Triangle::new(
+            Vec3::new(-76731.27, 181.03, 0.42),
+            Vec3::new(-76731.27, 181.04, 0.43),
+            Vec3::new(-76731.28, 181.03, 0.43),
+        );
+        let target = (tri.a + tri.b + tri.c) / 3.0;
+        let mut seen = 0;
+        for k in 0..4000 {
+            let f = k as f32;
+            let o = target + Vec3::new((f * 0.37).sin(), (f * 0.11).cos(), (f * 0.23).sin()) * 0.05;
+            let ray = Ray::new(o, (target - o).normalize());
+            let Some(h) = tri.intersect(&ray, 0.0, f32::INFINITY) else {
+                continue;
+            };
+            seen += 1;
+            assert_eq!(
+                tri.intersect(&ray, 0.0, h.t).map(|g| g.t),
+                Some(h.t),
+                "ray {k}"
+            );
+            let above = f32::from_bits(h.t.to_bits() + 1);
+            assert_eq!(tri.intersect(&ray, 0.0, above).map(|g| g.t), Some(h.t));
+            let below = f32::from_bits(h.t.to_bits() - 1);
+            assert_eq!(tri.intersect(&ray, 0.0, below), None);
+        }
+        assert!(seen > 2000, "{seen}");
+    }
+
+    #[test]
     fn hit_point_is_on_the_triangle() {
         let tri = facing_minus_z();
         let (p, err) = tri.hit_point(Vec2::new(0.25, 0.5));
@@ -391,7 +452,32 @@ mod tests {
     fn degenerate_triangles_are_detected() {
         assert!(Triangle::new(Vec3::ZERO, Vec3::X, Vec3::X * 2.0).is_degenerate());
         assert!(Triangle::new(Vec3::ONE, Vec3::ONE, Vec3::ONE).is_degenerate());
+        let p = Vec3::new(0.1, 0.2, 0.3);
+        assert!(Triangle::new(p, p * 2.0, p * 4.0).is_degenerate());
+        assert!(Triangle::new(Vec3::ZERO, Vec3::new(f32::NAN, 0.0, 0.0), Vec3::Y).is_degenerate());
         assert!(!facing_minus_z().is_degenerate());
+    }
+
+    #[test]
+    fn huge_and_tiny_triangles_keep_their_area_and_normal() {
+        for scale in [1e-30f32, 1e-20, 1e20, 1e30] {
+            let t = Triangle::new(
+                facing_minus_z().a * scale,
+                facing_minus_z().b * scale,
+                facing_minus_z().c * scale,
+            );
+            assert!(!t.is_degenerate(), "scale {scale}");
+            assert_eq!(t.normal(), Vec3::NEG_Z, "scale {scale}");
+        }
+        // A sliver one ulp high still has the normal its corners define.
+        let up = f32::from_bits(1.0f32.to_bits() + 1);
+        let t = Triangle::new(
+            Vec3::ZERO,
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::new(0.0, 2.0, 2.0 * up),
+        );
+        assert!(!t.is_degenerate());
+        assert!(t.normal().abs_diff_eq(Vec3::NEG_X, 1e-6), "{}", t.normal());
     }
 
     #[test]
