@@ -1,0 +1,1557 @@
+//! Hard cases of f32 ray tracing (README, "Numerical robustness"): each test asserts a
+//! property that the naive method breaks, and checks that it does break it, so that no test
+//! here can pass vacuously.
+
+use glam::{DVec3, Vec2, Vec3};
+use ronray::accel::{Accel, Scratch, SplitMethod};
+use ronray::geom::numerics::{Kernel, Naive, NaiveOffsets, Robust};
+use ronray::geom::{Intersection, Ray, Shape, SurfaceHit};
+use ronray::render::RayCounts;
+use ronray::render::Tracer;
+use ronray::render::sampler::Sampler;
+use ronray::scene::Scene;
+use ronray::scene::source::SourceText;
+use ronray::shade::{Color, LightVisibility};
+use std::path::Path;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Loads a scene from text; relative paths start at the crate root.
+fn load_text(name: &str, text: &str) -> Scene {
+    match ronray::scene::load_str(SourceText::new(name, text), root()) {
+        Ok(loaded) => loaded.scene,
+        Err(e) => panic!("{name} does not load: {e:?}"),
+    }
+}
+
+/// A small deterministic generator (xorshift64*), so every run sees the same cases.
+struct Rng(u64);
+
+impl Rng {
+    fn u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+    /// Uniform in [0, 1).
+    fn f64(&mut self) -> f64 {
+        (self.u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.f64()
+    }
+    /// `10^e` with `e` uniform in `[lo, hi]`, with a random sign when `signed`.
+    fn log_uniform(&mut self, lo: f64, hi: f64, signed: bool) -> f64 {
+        let v = 10f64.powf(self.range(lo, hi));
+        if signed && self.u64() & 1 == 1 { -v } else { v }
+    }
+    /// A uniformly distributed unit vector.
+    fn unit(&mut self) -> DVec3 {
+        loop {
+            let v = DVec3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
+            let l = v.length_squared();
+            if l > 1e-4 && l <= 1.0 {
+                return v / l.sqrt();
+            }
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// A tracer without shadows: the tracer's own path, with every light visible.
+
+/// Every light reaches every point.
+struct NoShadows;
+
+impl LightVisibility for NoShadows {
+    fn is_visible(&mut self, _: &SurfaceHit, _: Vec3, _: Vec3) -> bool {
+        true
+    }
+}
+
+/// The surface record the tracer builds for the winning hit (`render::tracer`), from the
+/// shapes' public functions.
+fn surface(shape: &Shape, isect: &Intersection, ray: &Ray) -> SurfaceHit {
+    let triangle = |t: &ronray::geom::Triangle| {
+        let (point, point_error) = t.hit_point(isect.bary);
+        SurfaceHit {
+            point,
+            point_error,
+            normal: t.normal(),
+            uv: isect.bary,
+        }
+    };
+    match shape {
+        Shape::Plane(p) => {
+            let (point, point_error) = p.hit_point(ray, isect.t);
+            SurfaceHit {
+                point,
+                point_error,
+                normal: p.normal(),
+                uv: p.uv(point),
+            }
+        }
+        Shape::Sphere(s) => {
+            let (point, point_error) = s.hit_point(ray, isect.t);
+            let normal = s.normal(point);
+            SurfaceHit {
+                point,
+                point_error,
+                normal,
+                uv: s.uv(normal),
+            }
+        }
+        Shape::Triangle(t) => triangle(t),
+        Shape::Mesh(m) => triangle(&m.triangles[isect.triangle as usize]),
+    }
+}
+
+/// The colour along a camera ray with every light visible, and the object hit.
+fn trace_unshadowed<K: Kernel>(
+    scene: &Scene,
+    accel: &Accel,
+    ray: &Ray,
+    scratch: &mut Scratch,
+) -> (Color, Option<u32>) {
+    let Some(isect) = accel.intersect::<K>(&scene.objects, ray, 1e-5, f32::INFINITY, scratch)
+    else {
+        return (scene.background, None);
+    };
+    let object = &scene.objects[isect.object as usize];
+    let hit = surface(&object.shape, &isect, ray);
+    let c = scene
+        .shaders
+        .shade(object.shader, &hit, ray.dir, &scene.lights, &mut NoShadows);
+    (c, Some(isect.object))
+}
+
+/// A camera sample that a render showed darker than the same sample without shadows, and
+/// whether anything but its own surface lies between it and a light.
+#[derive(Debug, Clone, Copy)]
+struct DarkSample {
+    x: f32,
+    y: f32,
+    /// Nothing but the surface the sample lies on blocks some light it lost: acne.
+    acne: bool,
+}
+
+/// Every camera sample that the render with kernel `K` (the renderer's own tracer) shows
+/// darker by more than one 8-bit step than the same sample with every light visible.
+///
+/// Each is then judged: the shadow ray to every light it lost is cast again, with the
+/// robust origin offset, past every hit on the sample's own surface (its triangle, sphere
+/// or plane). If no other surface stops it, the sample should have been lit: it is acne.
+fn dark_samples<K: Kernel>(scene: &Scene, accel: &Accel) -> Vec<DarkSample> {
+    use rayon::prelude::*;
+    let img = &scene.image;
+    let sampler = Sampler::new(img.width, img.height, img.samples, img.pattern);
+    let tracer = Tracer::<K>::new(scene, accel);
+    (0..img.height)
+        .into_par_iter()
+        .flat_map_iter(|py| {
+            let mut counts = RayCounts::default();
+            let mut scratch = Scratch::default();
+            let mut dark = Vec::new();
+            for px in 0..img.width {
+                for (x, y) in sampler.points(px, py) {
+                    let ray = scene.camera.ray(x, y);
+                    let shadowed = tracer.trace(&ray, &mut counts, &mut scratch).to_vec();
+                    let (free, _) = trace_unshadowed::<K>(scene, accel, &ray, &mut scratch);
+                    if (free.to_vec() - shadowed).max_element() > 1.0 / 255.0 {
+                        let acne = only_self_blocks::<K>(scene, accel, &ray, &mut scratch);
+                        dark.push(DarkSample { x, y, acne });
+                    }
+                }
+            }
+            dark
+        })
+        .collect()
+}
+
+/// Whether some light in front of the surface hit by `ray` is blocked by nothing but that
+/// surface (its own triangle, sphere or plane).
+fn only_self_blocks<K: Kernel>(
+    scene: &Scene,
+    accel: &Accel,
+    ray: &Ray,
+    scratch: &mut Scratch,
+) -> bool {
+    use ronray::geom::robust::{next_float_up, offset_ray_origin};
+    let objects = &scene.objects;
+    let Some(isect) = accel.intersect::<K>(objects, ray, 1e-5, f32::INFINITY, scratch) else {
+        return false;
+    };
+    let object = &objects[isect.object as usize];
+    let hit = surface(&object.shape, &isect, ray);
+    // The side of the surface the viewer sees (what a two-sided shader lights).
+    let n = if hit.normal.dot(ray.dir) > 0.0 {
+        -hit.normal
+    } else {
+        hit.normal
+    };
+    scene.lights.iter().any(|light| {
+        let to_light = light.position() - hit.point;
+        if n.dot(to_light) <= 0.0 {
+            return false;
+        }
+        let origin = offset_ray_origin(hit.point, hit.point_error, n, to_light);
+        let distance = (light.position() - origin).length();
+        let shadow = Ray::new(origin, (light.position() - origin) / distance);
+        let mut t_min = f32::MIN_POSITIVE;
+        loop {
+            match accel.intersect::<Robust>(objects, &shadow, t_min, distance, scratch) {
+                None => return true,
+                Some(h) if h.object == isect.object && h.triangle == isect.triangle => {
+                    t_min = next_float_up(h.t);
+                }
+                Some(_) => return false,
+            }
+        }
+    })
+}
+
+/// The reference scene (`scenes/demo.ron`) with every position (camera, light, objects and
+/// the mesh's offset) moved by `(d, d, d)`.
+fn demo_translated(d: f64) -> String {
+    let p = |x: f64, y: f64, z: f64| format!("({:?}, {:?}, {:?})", x + d, y + d, z + d);
+    format!(
+        r#"Scene(
+    camera: (position: {cam}, look_at: {look}, up: (0, 5, 0), distance: 3, width: 4, height: 3),
+    image: (width: 640, height: 480, samples: 2),
+    lights: [Point(position: {light}, color: (1, 1, 1))],
+    shaders: {{
+        "yellow": SingleColor((1, 1, 0)),
+        "black": SingleColor((0, 0, 0)),
+        "white": SingleColor((1, 1, 1)),
+        "floor": Checkerboard(even: "black", odd: "white", scale: 2),
+        "blue": Phong(inner: SingleColor((0, 0, 1)), ambient: (0.05, 0.05, 0.05),
+                      diffuse: 0.4, specular: 1.0, shininess: 15),
+        "red": Phong(inner: SingleColor((1, 0, 0)), ambient: (0.05, 0.05, 0.05),
+                     diffuse: 0.4, specular: 1.0, shininess: 15),
+        "green": Phong(inner: SingleColor((0, 1, 0)), ambient: (0.05, 0.05, 0.05),
+                       diffuse: 1.0, specular: 0.5, shininess: 50),
+    }},
+    objects: [
+        Triangle(a: {ta}, b: {tb}, c: {tc}, shader: "yellow"),
+        Plane(normal: (0, 1, 0), point: {origin}, shader: "floor"),
+        Sphere(center: {s1}, radius: 1, shader: "blue"),
+        Sphere(center: {s2}, radius: 1, shader: "red"),
+        Mesh(file: "models/bunny.obj", scale: 25, offset: {bunny}, shader: "green"),
+    ],
+)"#,
+        cam = p(0.0, 4.0, -10.0),
+        look = p(0.0, 0.0, 0.0),
+        light = p(-10.0, 10.0, -10.0),
+        ta = p(-3.0, 0.5, -1.5),
+        tb = p(-1.0, 2.5, -1.5),
+        tc = p(1.0, 0.5, -1.5),
+        origin = p(0.0, 0.0, 0.0),
+        s1 = p(0.0, 1.0, 0.0),
+        s2 = p(1.0, 1.3, 0.0),
+        bunny = p(-3.0, 0.0, 0.0),
+    )
+}
+
+/// The benchmark bunny scene (`scenes/bench/bunny.ron`) at 320 x 240, moved by `(d, d, d)`:
+/// its floor is lit by Phong, so a plane's acne shows there.
+fn bench_bunny_translated(d: f64) -> String {
+    let p = |x: f64, y: f64, z: f64| format!("({:?}, {:?}, {:?})", x + d, y + d, z + d);
+    format!(
+        r#"Scene(
+    camera: (position: {cam}, look_at: {look}, up: (0, 1, 0), distance: 1,
+             width: 0.840796770, height: 0.630597578, handedness: Right),
+    image: (width: 320, height: 240, samples: 1, pattern: Centered, transfer: Srgb),
+    background: (0.05, 0.05, 0.1),
+    lights: [Point(position: {light}, color: (1, 1, 1))],
+    shaders: {{
+        "ground": Checkerboard(
+            even: Phong(inner: SingleColor((0.9, 0.9, 0.9)), ambient: (0.09, 0.09, 0.09),
+                        diffuse: 0.8, specular: 0, shininess: 1, two_sided: true),
+            odd: Phong(inner: SingleColor((0.15, 0.15, 0.15)), ambient: (0.015, 0.015, 0.015),
+                       diffuse: 0.8, specular: 0, shininess: 1, two_sided: true),
+            scale: 1,
+        ),
+        "bunny": Phong(inner: SingleColor((0.8, 0.7, 0.55)), ambient: (0.08, 0.07, 0.055),
+                       diffuse: 0.75, specular: 0.4, shininess: 30, two_sided: true),
+    }},
+    objects: [
+        Plane(normal: (0, 1, 0), point: {floor}, shader: "ground"),
+        Mesh(file: "models/bench-bunny.obj", offset: {origin}, shader: "bunny"),
+    ],
+)"#,
+        cam = p(3.0, 8.0, 24.0),
+        look = p(0.0, 4.3, 0.0),
+        light = p(12.0, 22.0, 16.0),
+        floor = p(0.0, -0.0032, 0.0),
+        origin = p(0.0, 0.0, 0.0),
+    )
+}
+
+/// The dark samples, the acne among them, and the film position of the first acne sample,
+/// for kernel `K`, of the scene moved by `d`.
+fn acne<K: Kernel>(scene_at: fn(f64) -> String, d: f64) -> (usize, usize, Option<(f32, f32)>) {
+    let mut scene = load_text(&format!("translated by {d}"), &scene_at(d));
+    let accel = Accel::build(&mut scene.objects, SplitMethod::Sah);
+    let dark = dark_samples::<K>(&scene, &accel);
+    let acne: Vec<_> = dark.iter().filter(|s| s.acne).collect();
+    (dark.len(), acne.len(), acne.first().map(|s| (s.x, s.y)))
+}
+
+/// The reference scene and the bench bunny (its floor lit by Phong), moved by 1e3, 1e4 and
+/// 1e5: no camera sample loses a light to its own surface. The original's fixed offsets
+/// (`NaiveOffsets`) must show acne in every one of them, or the test proves nothing.
+#[test]
+fn translated_scenes_have_no_acne() {
+    for (name, scene_at) in [
+        ("reference scene", demo_translated as fn(f64) -> String),
+        ("bench bunny", bench_bunny_translated),
+    ] {
+        for d in [1e3, 1e4, 1e5] {
+            let (dark, robust, first) = acne::<Robust>(scene_at, d);
+            let (naive_dark, naive, _) = acne::<NaiveOffsets>(scene_at, d);
+            eprintln!(
+                "{name} moved by {d:e}: acne in {robust} of {dark} dark samples (naive offsets: {naive} of {naive_dark})"
+            );
+            assert_eq!(
+                robust, 0,
+                "{name} moved by {d:e}: {robust} samples of acne, the first at film point {first:?}"
+            );
+            assert!(
+                naive > 0,
+                "{name} moved by {d:e}: the naive offsets show no acne"
+            );
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Spawned rays never re-hit their surface.
+
+/// How the tracer leaves a surface: robust (offset past the hit point's error bound along
+/// the normal flipped to the side the ray leaves, any t > 0 counts) or the original's
+/// (triangle points moved 1e-4 along the triangle's own normal, spheres and planes not moved,
+/// hits from t = EPS on).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Spawn {
+    Robust,
+    Naive,
+}
+
+impl Spawn {
+    fn origin(self, hit: &SurfaceHit, w: Vec3, on_triangle: bool) -> (Vec3, f32) {
+        match self {
+            Spawn::Robust => (
+                ronray::geom::robust::offset_ray_origin(hit.point, hit.point_error, hit.normal, w),
+                f32::MIN_POSITIVE,
+            ),
+            Spawn::Naive if on_triangle => (hit.point + hit.normal * 1e-4, 1e-5),
+            Spawn::Naive => (hit.point, 1e-5),
+        }
+    }
+}
+
+/// Counts of a spawning experiment.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct Rehits {
+    /// Surfaces hit by a primary ray (the others are not counted).
+    surfaces: usize,
+    /// Rays spawned from their hit points.
+    spawned: usize,
+    /// Spawned rays that hit their own surface again.
+    rehits: usize,
+    /// Non-finite values met on the way (t, point, error bound, normal).
+    non_finite: usize,
+}
+
+fn vec3(v: DVec3) -> Vec3 {
+    v.as_vec3()
+}
+
+/// Directions to leave a hit by: the mirror reflection, and shadow rays towards lights
+/// scattered over the sides `sides` allows (`+1` the side the ray came from, `-1` the other),
+/// some of them grazing.
+fn spawn_directions(rng: &mut Rng, d: Vec3, n: Vec3, sides: &[f64]) -> Vec<Vec3> {
+    let n64 = n.as_dvec3();
+    let front = if d.dot(n) < 0.0 { n64 } else { -n64 };
+    let mut out = vec![d.reflect(n).normalize()];
+    for &side in sides {
+        for k in 0..6 {
+            let mut w = rng.unit();
+            if w.dot(front) * side < 0.0 {
+                w = -w;
+            }
+            if k >= 4 {
+                // Grazing: 1e-4 .. 1e-1 above the tangent plane.
+                let tangent = (w - front * w.dot(front)).normalize();
+                let lift = rng.log_uniform(-4.0, -1.0, false) * side;
+                w = (tangent + front * lift).normalize();
+            }
+            out.push(vec3(w).normalize());
+        }
+    }
+    out
+}
+
+fn finite(hit: &SurfaceHit, t: f32) -> bool {
+    t.is_finite() && hit.point.is_finite() && hit.point_error.is_finite() && hit.normal.is_finite()
+}
+
+/// Triangles with coordinates spread log-uniformly over 1e-8 .. 1e8 (each coordinate on its
+/// own, or a triangle of one size placed at one distance), hit by a ray, then left.
+fn triangle_rehits(spawn: Spawn, cases: usize) -> Rehits {
+    use ronray::geom::Triangle;
+    use ronray::geom::triangle::{intersect_moller_trumbore, intersect_watertight};
+    let mut rng = Rng(0x5eed_0001);
+    let mut r = Rehits::default();
+    let intersect = |tri: &Triangle, ray: &Ray, t_min: f32| match spawn {
+        Spawn::Robust => intersect_watertight(tri.a, tri.b, tri.c, ray, t_min, f32::INFINITY),
+        Spawn::Naive => intersect_moller_trumbore(tri.a, tri.b, tri.c, ray, t_min, f32::INFINITY),
+    };
+    for case in 0..cases {
+        let corners: [DVec3; 3] = if case % 2 == 0 {
+            std::array::from_fn(|_| {
+                DVec3::new(
+                    rng.log_uniform(-8.0, 8.0, true),
+                    rng.log_uniform(-8.0, 8.0, true),
+                    rng.log_uniform(-8.0, 8.0, true),
+                )
+            })
+        } else {
+            let size = rng.log_uniform(-8.0, 8.0, false);
+            let at = rng.unit() * rng.log_uniform(-8.0, 8.0, false);
+            std::array::from_fn(|_| at + rng.unit() * size)
+        };
+        let tri = Triangle::new(vec3(corners[0]), vec3(corners[1]), vec3(corners[2]));
+        if tri.is_degenerate() {
+            continue;
+        }
+        let size = f64::from((tri.b - tri.a).length().max((tri.c - tri.a).length()));
+        // Aim at a point inside the triangle from up to 100 sizes away.
+        let (u, v) = (rng.f64(), rng.f64());
+        let (u, v) = if u + v > 1.0 {
+            (1.0 - u, 1.0 - v)
+        } else {
+            (u, v)
+        };
+        let (a, b, c) = (tri.a.as_dvec3(), tri.b.as_dvec3(), tri.c.as_dvec3());
+        let target = a + (b - a) * u + (c - a) * v;
+        let distance = size * rng.log_uniform(-1.0, 2.0, false);
+        let origin = vec3(target + rng.unit() * distance);
+        let Some(dir) = (vec3(target) - origin).try_normalize() else {
+            continue;
+        };
+        let ray = Ray::new(origin, dir);
+        let Some(h) = intersect(&tri, &ray, 0.0) else {
+            continue;
+        };
+        let (point, point_error) = tri.hit_point(h.bary);
+        let hit = SurfaceHit {
+            point,
+            point_error,
+            normal: tri.normal(),
+            uv: h.bary,
+        };
+        r.surfaces += 1;
+        if !finite(&hit, h.t) {
+            r.non_finite += 1;
+            continue;
+        }
+        for w in spawn_directions(&mut rng, dir, hit.normal, &[1.0, -1.0]) {
+            let (o, t_min) = spawn.origin(&hit, w, true);
+            r.spawned += 1;
+            if intersect(&tri, &Ray::new(o, w), t_min).is_some() {
+                r.rehits += 1;
+            }
+        }
+    }
+    r
+}
+
+/// Spheres of radius 1e-4 .. 1e4 with centres moved by up to 1e8 (log-uniform per
+/// coordinate), hit from outside, left outwards (only outward rays can meet a sphere from
+/// its surface: a ray from inside misses it by the spec).
+fn sphere_rehits(spawn: Spawn, cases: usize) -> Rehits {
+    use ronray::geom::Sphere;
+    let mut rng = Rng(0x5eed_0002);
+    let mut r = Rehits::default();
+    let intersect = |s: &Sphere, ray: &Ray, t_min: f32| match spawn {
+        Spawn::Robust => s.intersect(ray, t_min, f32::INFINITY),
+        Spawn::Naive => s.intersect_naive(ray, t_min, f32::INFINITY),
+    };
+    for _ in 0..cases {
+        let radius = rng.log_uniform(-4.0, 4.0, false);
+        let center = DVec3::new(
+            rng.log_uniform(-8.0, 8.0, true),
+            rng.log_uniform(-8.0, 8.0, true),
+            rng.log_uniform(-8.0, 8.0, true),
+        ) * (rng.f64() * 8.0).floor().min(1.0); // one in eight at the origin
+        let sphere = Sphere::new(vec3(center), radius as f32);
+        // From 1.1 to 1000 radii away, aimed at a point of the visible cap.
+        let toward = rng.unit();
+        let origin = center + toward * radius * rng.log_uniform(0.05, 3.0, false);
+        let mut on = rng.unit();
+        if on.dot(toward) < 0.0 {
+            on = -on;
+        }
+        let target = center + on * radius;
+        let origin = vec3(origin);
+        let Some(dir) = (vec3(target) - origin).try_normalize() else {
+            continue;
+        };
+        let ray = Ray::new(origin, dir);
+        let Some(t) = intersect(&sphere, &ray, 0.0) else {
+            continue;
+        };
+        let (point, point_error) = sphere.hit_point(&ray, t);
+        let hit = SurfaceHit {
+            point,
+            point_error,
+            normal: sphere.normal(point),
+            uv: Vec2::ZERO,
+        };
+        r.surfaces += 1;
+        if !finite(&hit, t) {
+            r.non_finite += 1;
+            continue;
+        }
+        for w in spawn_directions(&mut rng, dir, hit.normal, &[1.0]) {
+            let (o, t_min) = spawn.origin(&hit, w, false);
+            r.spawned += 1;
+            if intersect(&sphere, &Ray::new(o, w), t_min).is_some() {
+                r.rehits += 1;
+            }
+        }
+    }
+    r
+}
+
+/// Planes at distances 1e-8 .. 1e8 from the origin, hit and left on both sides.
+fn plane_rehits(spawn: Spawn, cases: usize) -> Rehits {
+    use ronray::geom::Plane;
+    let mut rng = Rng(0x5eed_0003);
+    let mut r = Rehits::default();
+    for _ in 0..cases {
+        let normal = vec3(rng.unit()).normalize();
+        let point = DVec3::new(
+            rng.log_uniform(-8.0, 8.0, true),
+            rng.log_uniform(-8.0, 8.0, true),
+            rng.log_uniform(-8.0, 8.0, true),
+        );
+        let plane = Plane::new(normal, vec3(point));
+        let scale = point.abs().max_element();
+        let origin = vec3(point + rng.unit() * scale * rng.log_uniform(-3.0, 1.0, false));
+        let target = vec3(point + rng.unit() * scale * rng.log_uniform(-3.0, 0.0, false));
+        let Some(dir) = (target - origin).try_normalize() else {
+            continue;
+        };
+        let ray = Ray::new(origin, dir);
+        let Some(t) = plane.intersect(&ray, 0.0, f32::INFINITY) else {
+            continue;
+        };
+        let (point, point_error) = plane.hit_point(&ray, t);
+        let hit = SurfaceHit {
+            point,
+            point_error,
+            normal,
+            uv: Vec2::ZERO,
+        };
+        r.surfaces += 1;
+        if !finite(&hit, t) {
+            r.non_finite += 1;
+            continue;
+        }
+        for w in spawn_directions(&mut rng, dir, normal, &[1.0, -1.0]) {
+            let (o, t_min) = spawn.origin(&hit, w, false);
+            r.spawned += 1;
+            if plane
+                .intersect(&Ray::new(o, w), t_min, f32::INFINITY)
+                .is_some()
+            {
+                r.rehits += 1;
+            }
+        }
+    }
+    r
+}
+
+/// Shadow and reflection rays spawned from hit points on triangles (coordinates 1e-8 ..
+/// 1e8), spheres (radius 1e-4 .. 1e4, moved by up to 1e8) and planes (through points
+/// 1e-8 .. 1e8 from the origin) never meet their own surface again; with the original's
+/// offsets they do.
+#[test]
+fn spawned_rays_never_rehit_their_surface() {
+    for (name, f) in [
+        ("triangles", triangle_rehits as fn(Spawn, usize) -> Rehits),
+        ("spheres", sphere_rehits),
+        ("planes", plane_rehits),
+    ] {
+        let robust = f(Spawn::Robust, 20_000);
+        let naive = f(Spawn::Naive, 20_000);
+        eprintln!("{name}: robust {robust:?}\n   naive {naive:?}");
+        assert!(
+            robust.surfaces > 10_000,
+            "{name}: too few surfaces hit: {robust:?}"
+        );
+        assert_eq!(
+            (robust.rehits, robust.non_finite),
+            (0, 0),
+            "{name}: {robust:?}"
+        );
+        assert!(
+            naive.rehits > 0,
+            "{name}: the naive offsets never re-hit: {naive:?}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Closed meshes: no ray slips between triangles at a shared edge or vertex.
+
+use ronray::geom::numerics::NaiveTriangles;
+use ronray::geom::{Mesh, Triangle};
+use std::collections::HashMap;
+
+fn load_mesh(file: &str, scale: f32, offset: Vec3) -> Vec<Triangle> {
+    let path = root().join(file);
+    let bytes = std::fs::read(&path).expect("the model is committed");
+    let import =
+        ronray::factory::obj::parse(&path, &bytes, ronray::shade::ShaderId(0), scale, offset)
+            .expect("the model loads");
+    import.mesh.triangles
+}
+
+/// A UV sphere of `stacks x slices` quads (fans at the poles), corners computed in f64 and
+/// rounded to f32 once, shared by index, facing outwards by the triangle rule of the spec.
+fn uv_sphere(center: DVec3, radius: f64, stacks: usize, slices: usize) -> Vec<Triangle> {
+    use std::f64::consts::PI;
+    let vertex = |i: usize, j: usize| -> Vec3 {
+        let theta = PI * i as f64 / stacks as f64;
+        let phi = 2.0 * PI * (j % slices) as f64 / slices as f64;
+        let unit = DVec3::new(
+            theta.sin() * phi.cos(),
+            theta.cos(),
+            theta.sin() * phi.sin(),
+        );
+        let unit = if i == 0 {
+            DVec3::Y
+        } else if i == stacks {
+            DVec3::NEG_Y
+        } else {
+            unit
+        };
+        vec3(center + unit * radius)
+    };
+    let mut tris = Vec::new();
+    for i in 0..stacks {
+        for j in 0..slices {
+            let (a, b, c, d) = (
+                vertex(i, j),
+                vertex(i, j + 1),
+                vertex(i + 1, j),
+                vertex(i + 1, j + 1),
+            );
+            if i > 0 {
+                tris.push(Triangle::new(a, c, b));
+            }
+            if i + 1 < stacks {
+                tris.push(Triangle::new(b, c, d));
+            }
+        }
+    }
+    tris
+}
+
+type Key = [u32; 3];
+
+fn key(p: Vec3) -> Key {
+    ronray::geom::canonical_vec(p)
+}
+
+/// The triangles around each edge and each vertex.
+struct Topology {
+    edges: HashMap<(Key, Key), Vec<usize>>,
+    fans: HashMap<Key, Vec<usize>>,
+}
+
+impl Topology {
+    fn of(tris: &[Triangle]) -> Self {
+        let mut edges: HashMap<(Key, Key), Vec<usize>> = HashMap::new();
+        let mut fans: HashMap<Key, Vec<usize>> = HashMap::new();
+        for (i, t) in tris.iter().enumerate() {
+            for (a, b) in [(t.a, t.b), (t.b, t.c), (t.c, t.a)] {
+                let (ka, kb) = (key(a), key(b));
+                edges
+                    .entry(if ka <= kb { (ka, kb) } else { (kb, ka) })
+                    .or_default()
+                    .push(i);
+            }
+            for p in [t.a, t.b, t.c] {
+                fans.entry(key(p)).or_default().push(i);
+            }
+        }
+        Self { edges, fans }
+    }
+}
+
+/// `det(u, v, d) / (|u| |v|)`: the sine of the angle from `u` to `v` seen along `d`.
+fn turn(u: DVec3, v: DVec3, d: DVec3) -> f64 {
+    u.cross(v).dot(d) / (u.length() * v.length())
+}
+
+/// Whether a ray along `dir` through the shared edge or vertex `at` of the triangles
+/// `group` must hit one of them, whatever their winding: seen along the ray, the group
+/// covers a neighbourhood of `at` without folding, no triangle within 1e-3 of edge-on.
+///
+/// For an edge, the two opposite corners lie on opposite sides of it; for a vertex, its
+/// neighbours form a cycle that turns around it the same way at every step.
+fn crosses(tris: &[Triangle], group: &[usize], at: &[Vec3], dir: DVec3) -> bool {
+    let corners = |i: usize| [tris[i].a, tris[i].b, tris[i].c];
+    let others = |i: usize| -> Vec<Vec3> {
+        corners(i)
+            .into_iter()
+            .filter(|p| !at.iter().any(|q| key(*q) == key(*p)))
+            .collect()
+    };
+    match at {
+        [a, b] => {
+            let (a, b) = (a.as_dvec3(), b.as_dvec3());
+            let [o1] = others(group[0])[..] else {
+                return false;
+            };
+            let [o2] = others(group[1])[..] else {
+                return false;
+            };
+            let s1 = turn(b - a, o1.as_dvec3() - a, dir);
+            let s2 = turn(b - a, o2.as_dvec3() - a, dir);
+            (s1 > 1e-3 && s2 < -1e-3) || (s1 < -1e-3 && s2 > 1e-3)
+        }
+        [v] => {
+            // The link of the vertex: each triangle joins its two other corners.
+            let links: Vec<[Vec3; 2]> = group
+                .iter()
+                .filter_map(|&i| match others(i)[..] {
+                    [p, q] => Some([p, q]),
+                    _ => None,
+                })
+                .collect();
+            if links.len() != group.len() || links.len() < 3 {
+                return false;
+            }
+            let mut cycle = vec![links[0][0], links[0][1]];
+            let mut used = vec![false; links.len()];
+            used[0] = true;
+            while cycle.len() <= links.len() {
+                let last = key(*cycle.last().expect("not empty"));
+                let Some(k) = (0..links.len())
+                    .find(|&k| !used[k] && (key(links[k][0]) == last || key(links[k][1]) == last))
+                else {
+                    return false;
+                };
+                used[k] = true;
+                let next = if key(links[k][0]) == last {
+                    links[k][1]
+                } else {
+                    links[k][0]
+                };
+                cycle.push(next);
+            }
+            // A closed cycle through every link.
+            if key(cycle[0]) != key(*cycle.last().expect("not empty")) {
+                return false;
+            }
+            let v = v.as_dvec3();
+            let turns: Vec<f64> = cycle
+                .windows(2)
+                .map(|w| turn(w[0].as_dvec3() - v, w[1].as_dvec3() - v, dir))
+                .collect();
+            turns.iter().all(|&s| s > 1e-3) || turns.iter().all(|&s| s < -1e-3)
+        }
+        _ => false,
+    }
+}
+
+/// What the rays at one mesh found.
+#[derive(Debug, Default, Clone, Copy)]
+struct Leaks {
+    /// Rays from outside aimed at a shared edge or vertex that they cross.
+    outside: usize,
+    /// ... that hit none of the triangles around it.
+    outside_leaks: usize,
+    /// Rays from inside the closed mesh (towards edges, vertices).
+    inside: usize,
+    /// ... that hit nothing at all.
+    inside_leaks: usize,
+    /// Rays left out because they graze a triangle of the group (within 1e-3 of edge-on).
+    grazing: usize,
+}
+
+/// Rays at the shared edges (7 points along each, rounded to f32) and vertices (exactly) of
+/// `tris`, from outside and, when `inside` gives points, from inside.
+fn mesh_leaks<K: Kernel>(tris: &[Triangle], inside: &[Vec3], budget: usize) -> Leaks {
+    let topo = Topology::of(tris);
+    let mut objects = vec![ronray::scene::Object {
+        shape: Shape::Mesh(Mesh::new(tris.to_vec())),
+        shader: ronray::shade::ShaderId(0),
+    }];
+    let accel = Accel::build(&mut objects, SplitMethod::Sah);
+    let mut scratch = Scratch::default();
+    let bounds = ronray::geom::Aabb::from_points(
+        &tris
+            .iter()
+            .flat_map(|t| [t.a, t.b, t.c])
+            .collect::<Vec<_>>(),
+    );
+    let (center, extent) = (
+        bounds.centroid().as_dvec3(),
+        bounds.extent().length() as f64,
+    );
+    let mut rng = Rng(0x5eed_0004);
+    // (target, triangles around it, the shared corners), edges first, then vertices, at
+    // most `budget` of each.
+    let mut targets: Vec<(Vec3, Vec<usize>, Vec<Vec3>)> = Vec::new();
+    let mut edges: Vec<_> = topo.edges.iter().filter(|(_, g)| g.len() == 2).collect();
+    edges.sort_unstable_by_key(|(k, _)| **k);
+    let step = (edges.len() / budget).max(1);
+    for ((ka, kb), group) in edges.into_iter().step_by(step) {
+        let (a, b) = (
+            Vec3::from_array(ka.map(f32::from_bits)),
+            Vec3::from_array(kb.map(f32::from_bits)),
+        );
+        let (a64, b64) = (a.as_dvec3(), b.as_dvec3());
+        for k in 1..8 {
+            let p = vec3(a64 + (b64 - a64) * (k as f64 / 8.0));
+            targets.push((p, group.clone(), vec![a, b]));
+        }
+    }
+    let mut fans: Vec<_> = topo.fans.iter().collect();
+    fans.sort_unstable_by_key(|(k, _)| **k);
+    let step = (fans.len() / budget).max(1);
+    for (k, group) in fans.into_iter().step_by(step) {
+        let v = Vec3::from_array(k.map(f32::from_bits));
+        targets.push((v, group.clone(), vec![v]));
+    }
+    let mut leaks = Leaks::default();
+    for (target, group, at) in &targets {
+        let outside = (0..2).map(|_| vec3(center + rng.unit() * extent * 2.0));
+        let inner = inside.iter().copied();
+        for (from_inside, origin) in outside.map(|o| (false, o)).chain(inner.map(|o| (true, o))) {
+            let Some(dir) = (*target - origin).try_normalize() else {
+                continue;
+            };
+            let ray = Ray::new(origin, dir);
+            if from_inside {
+                leaks.inside += 1;
+                let hit = accel.intersect::<K>(&objects, &ray, 0.0, f32::INFINITY, &mut scratch);
+                if hit.is_none() {
+                    leaks.inside_leaks += 1;
+                }
+            }
+            if !crosses(tris, group, at, dir.as_dvec3()) {
+                leaks.grazing += 1;
+                continue;
+            }
+            if !from_inside {
+                leaks.outside += 1;
+                let hit = group.iter().any(|&i| {
+                    let t = tris[i];
+                    K::triangle(t.a, t.b, t.c, &ray, 0.0, f32::INFINITY).is_some()
+                });
+                if !hit {
+                    leaks.outside_leaks += 1;
+                }
+            }
+        }
+    }
+    leaks
+}
+
+/// Points inside a closed mesh: random points of its box that rays in three directions
+/// (f64 parity, brute force) all find inside.
+fn inside_points(tris: &[Triangle], count: usize) -> Vec<Vec3> {
+    let mesh = Mesh::new(tris.to_vec());
+    let b = mesh.bounds();
+    let mut rng = Rng(0x5eed_0005);
+    let mut out = Vec::new();
+    for _ in 0..10_000 {
+        let p = vec3(
+            b.min.as_dvec3()
+                + (b.max - b.min).as_dvec3() * DVec3::new(rng.f64(), rng.f64(), rng.f64()),
+        );
+        if mesh.contains_point(p)
+            && (0..2).all(|_| mesh_contains_f64(tris, p.as_dvec3(), rng.unit()))
+        {
+            out.push(p);
+            if out.len() == count {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// Parity of the crossings of the ray from `p` along `dir`, in f64 (Moller-Trumbore
+/// without tolerances: good enough away from edges, which a random direction avoids).
+fn mesh_contains_f64(tris: &[Triangle], p: DVec3, dir: DVec3) -> bool {
+    let mut crossings = 0;
+    for t in tris {
+        let (a, b, c) = (t.a.as_dvec3(), t.b.as_dvec3(), t.c.as_dvec3());
+        let (e1, e2) = (b - a, c - a);
+        let q = dir.cross(e2);
+        let det = e1.dot(q);
+        if det == 0.0 {
+            continue;
+        }
+        let s = (p - a).dot(q) / det;
+        let r = (p - a).cross(e1);
+        let v = dir.dot(r) / det;
+        let tt = e2.dot(r) / det;
+        if s >= 0.0 && v >= 0.0 && s + v <= 1.0 && tt > 0.0 {
+            crossings += 1;
+        }
+    }
+    crossings % 2 == 1
+}
+
+#[test]
+fn closed_meshes_let_no_ray_through() {
+    let meshes: Vec<(&str, Vec<Triangle>, bool)> = vec![
+        (
+            "pyramid",
+            load_mesh("models/pyramid.obj", 1.0, Vec3::ZERO),
+            true,
+        ),
+        (
+            "pyramid far away",
+            load_mesh(
+                "models/pyramid.obj",
+                3.7,
+                Vec3::new(1234.5, -987.25, 4321.0),
+            ),
+            true,
+        ),
+        (
+            "bench bunny",
+            load_mesh("models/bench-bunny.obj", 1.0, Vec3::ZERO),
+            true,
+        ),
+        (
+            "bunny (open)",
+            load_mesh("models/bunny.obj", 25.0, Vec3::new(-3.0, 0.0, 0.0)),
+            false,
+        ),
+        (
+            "uv sphere",
+            uv_sphere(DVec3::new(0.1, -0.2, 0.3), 1.7, 24, 48),
+            true,
+        ),
+        (
+            "uv sphere far away",
+            uv_sphere(DVec3::new(1e3 / 3.0, 2e3 / 7.0, -1e4 / 9.0), 0.9, 24, 48),
+            true,
+        ),
+    ];
+    for (name, tris, closed) in &meshes {
+        assert_eq!(Mesh::new(tris.clone()).is_closed(), *closed, "{name}");
+        let inside = if *closed {
+            inside_points(tris, 3)
+        } else {
+            Vec::new()
+        };
+        assert!(
+            !*closed || inside.len() == 3,
+            "{name}: inside points {}",
+            inside.len()
+        );
+        let robust = mesh_leaks::<Robust>(tris, &inside, 400);
+        let naive = mesh_leaks::<NaiveTriangles>(tris, &inside, 400);
+        eprintln!("{name}: robust {robust:?}\n   naive {naive:?}");
+        assert!(
+            robust.outside > 50,
+            "{name}: too few rays cross the surface: {robust:?}"
+        );
+        assert!(!*closed || robust.inside > 0, "{name}: no ray from inside");
+        assert_eq!(
+            (robust.outside_leaks, robust.inside_leaks),
+            (0, 0),
+            "{name}: {robust:?}"
+        );
+        assert!(
+            naive.outside_leaks + naive.inside_leaks > 0,
+            "{name}: Moller-Trumbore leaks nowhere: {naive:?}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Spheres far away, and small: f32 agrees with an f64 reference.
+
+/// The unit roundoff of f32.
+const U: f64 = f32::EPSILON as f64 / 2.0;
+
+/// The exact answer for the f32 ray (origin and direction taken as they are, the direction's
+/// length included) and the f32 sphere, in f64: the perpendicular distance of the centre
+/// from the line, and the smaller root if it is a hit at `t >= t_min`.
+fn sphere_reference(center: Vec3, radius: f32, ray: &Ray, t_min: f64) -> (f64, Option<f64>) {
+    let (o, d, c, r) = (
+        ray.origin.as_dvec3(),
+        ray.dir.as_dvec3(),
+        center.as_dvec3(),
+        f64::from(radius),
+    );
+    let f = o - c;
+    let a = d.dot(d);
+    let b = f.dot(d);
+    let l = (f - d * (b / a)).length();
+    if l > r {
+        return (l, None);
+    }
+    let h = ((r - l) * (r + l)).sqrt();
+    let t = (-b - a.sqrt() * h) / a;
+    (l, (t >= t_min).then_some(t))
+}
+
+/// What one sphere configuration found.
+#[derive(Debug, Default, Clone, Copy)]
+struct SphereAgreement {
+    rays: usize,
+    /// Rays within the grazing band (where f32 may decide either way).
+    grazing: usize,
+    /// Hit/miss differs from the reference outside the band.
+    wrong_hit: usize,
+    /// Both hit, but t is further from the reference than the bound.
+    wrong_t: usize,
+    /// The largest error of t seen, relative to the bound.
+    worst_t: f64,
+    non_finite: usize,
+}
+
+/// Rays from near the origin at a sphere of `radius` whose centre is `distance` away,
+/// their perpendicular distances spread over the whole sphere and packed near its rim.
+fn sphere_agreement<K: Kernel>(
+    radius: f32,
+    distance: f64,
+    rays: usize,
+    seed: u64,
+) -> SphereAgreement {
+    let mut rng = Rng(seed);
+    let mut out = SphereAgreement::default();
+    let sphere_of = |c: Vec3| ronray::geom::Sphere::new(c, radius);
+    let r = f64::from(radius);
+    for k in 0..rays {
+        let center = vec3(rng.unit() * distance);
+        let sphere = sphere_of(center);
+        let origin = vec3(rng.unit() * rng.f64() * (distance.min(1.0) * 0.5));
+        // A point off the centre, perpendicular to the view: uniformly over the disc on half
+        // the rays, within 1e-7 .. 1e-1 radii of the rim on the other half.
+        let view = (center.as_dvec3() - origin.as_dvec3()).normalize();
+        let side = (rng.unit() - view * rng.unit().dot(view)).normalize();
+        let side = (side - view * side.dot(view)).normalize();
+        let l = if k % 2 == 0 {
+            r * 1.2 * rng.f64().sqrt()
+        } else {
+            r * (1.0 + rng.log_uniform(-7.0, -1.0, true))
+        };
+        let Some(dir) = (vec3(center.as_dvec3() + side * l) - origin).try_normalize() else {
+            continue;
+        };
+        let ray = Ray::new(origin, dir);
+        out.rays += 1;
+        let (l64, t64) = sphere_reference(center, radius, &ray, 1e-5);
+        let f = (origin - center).as_dvec3().length();
+        // The f32 perpendicular distance carries a few roundings of |f|: within this band
+        // of the rim, hit or miss may go either way.
+        let band = 8.0 * U * (f + r);
+        let t32 = K::sphere(&sphere, &ray, 1e-5, f32::INFINITY);
+        if t32.is_some_and(|t| !t.is_finite()) {
+            out.non_finite += 1;
+        }
+        if (l64 - r).abs() <= band {
+            out.grazing += 1;
+            continue;
+        }
+        match (t32, t64) {
+            (Some(t32), Some(t64)) => {
+                // The chord's half-length h = sqrt(r^2 - l^2) moves by l * band / h when l
+                // moves within the band (at most sqrt(2 r band) at the rim).
+                let h = ((r - l64) * (r + l64)).sqrt();
+                let bound = 8.0 * U * t64 + (l64 * band / h).min((2.0 * r * band).sqrt());
+                let err = (f64::from(t32) - t64).abs();
+                out.worst_t = out.worst_t.max(err / bound);
+                if err > bound {
+                    out.wrong_t += 1;
+                }
+            }
+            (None, None) => {}
+            _ => out.wrong_hit += 1,
+        }
+    }
+    out
+}
+
+/// A unit sphere 1e2, 1e3 and 1e4 away and a 1e-3 sphere 1 away, hit by rays spread over
+/// the disc and packed at the rim: hit or miss is the f64 reference's outside the grazing
+/// band, and t is within its bound. The textbook quadratic fails both.
+#[test]
+fn far_and_small_spheres_agree_with_f64() {
+    use ronray::geom::numerics::NaiveSpheres;
+    for (radius, distance) in [(1.0, 1e2), (1.0, 1e3), (1.0, 1e4), (1e-3, 1.0)] {
+        let robust = sphere_agreement::<Robust>(radius, distance, 20_000, 0x5eed_0006);
+        let naive = sphere_agreement::<NaiveSpheres>(radius, distance, 20_000, 0x5eed_0006);
+        eprintln!("r {radius} at {distance:e}: robust {robust:?}\n   naive {naive:?}");
+        assert!(robust.grazing < robust.rays / 2, "{robust:?}");
+        assert_eq!(
+            (robust.wrong_hit, robust.wrong_t, robust.non_finite),
+            (0, 0, 0),
+            "r {radius} at {distance:e}: {robust:?}"
+        );
+        assert!(
+            naive.wrong_hit > 0 && naive.wrong_t > 0,
+            "r {radius} at {distance:e}: {naive:?}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Axis-aligned rays with +0 and -0 components, from origins on box faces and planes.
+
+/// The 12 triangles of the box `[lo, hi]`.
+fn cube(lo: Vec3, hi: Vec3) -> Vec<Triangle> {
+    let c =
+        |x: usize, y: usize, z: usize| Vec3::new([lo.x, hi.x][x], [lo.y, hi.y][y], [lo.z, hi.z][z]);
+    let mut out = Vec::new();
+    for axis in 0..3 {
+        for side in 0..2 {
+            // The four corners of the face with coordinate `side` on `axis`, in a cycle.
+            let corner = |u: usize, v: usize| {
+                let mut i = [0; 3];
+                i[axis] = side;
+                i[(axis + 1) % 3] = u;
+                i[(axis + 2) % 3] = v;
+                c(i[0], i[1], i[2])
+            };
+            out.push(Triangle::new(corner(0, 0), corner(1, 0), corner(1, 1)));
+            out.push(Triangle::new(corner(0, 0), corner(1, 1), corner(0, 1)));
+        }
+    }
+    out
+}
+
+/// The exact nearest hit (t >= t_min) of an axis-aligned ray with closed boxes: a box is
+/// met when the ray's line touches it (boundary included), at the first of its faces across
+/// the ray's axis that lies at t >= t_min.
+fn boxes_exact(
+    boxes: &[(Vec3, Vec3)],
+    origin: Vec3,
+    axis: usize,
+    sign: f32,
+    t_min: f32,
+) -> Option<f32> {
+    let mut best: Option<f32> = None;
+    for &(lo, hi) in boxes {
+        let touches = (0..3)
+            .filter(|&b| b != axis)
+            .all(|b| lo[b] <= origin[b] && origin[b] <= hi[b]);
+        if !touches {
+            continue;
+        }
+        for face in [lo[axis], hi[axis]] {
+            let t = (face - origin[axis]) * sign; // exact: small integers times powers of two
+            if t >= t_min && best.is_none_or(|b| t < b) {
+                best = Some(t);
+            }
+        }
+    }
+    best
+}
+
+/// What the box-face rays found.
+#[derive(Debug, Default, Clone, Copy)]
+struct FaceRays {
+    rays: usize,
+    hits: usize,
+    /// A NaN or infinite t or box interval end.
+    non_finite: usize,
+    /// Hit where the exact answer misses, or missed where it hits.
+    wrong_hit: usize,
+    /// t off the exact value by more than the bound.
+    wrong_t: usize,
+    /// `occluded` disagreed with `intersect`.
+    wrong_occluded: usize,
+}
+
+/// Rays along the axes, each zero component as +0 and as -0, from points on the faces,
+/// edges and corners of a grid of boxes (one mesh, so its BVH's boxes share those faces)
+/// and on a plane under them, at scale `scale`.
+fn face_rays<K: Kernel>(scale: f32) -> FaceRays {
+    let mut boxes = Vec::new();
+    for i in 0..3 {
+        for j in 0..2 {
+            for k in 0..3 {
+                let lo = Vec3::new(2.0 * i as f32, 2.0 * j as f32, 2.0 * k as f32) * scale;
+                boxes.push((lo, lo + Vec3::splat(scale)));
+            }
+        }
+    }
+    let floor = -scale;
+    let mut objects = vec![
+        ronray::scene::Object {
+            shape: Shape::Mesh(Mesh::new(
+                boxes.iter().flat_map(|&(lo, hi)| cube(lo, hi)).collect(),
+            )),
+            shader: ronray::shade::ShaderId(0),
+        },
+        ronray::scene::Object {
+            shape: Shape::Plane(ronray::geom::Plane::new(
+                Vec3::Y,
+                Vec3::new(0.0, floor, 0.0),
+            )),
+            shader: ronray::shade::ShaderId(0),
+        },
+    ];
+    let accel = Accel::build(&mut objects, SplitMethod::Sah);
+    let mut scratch = Scratch::default();
+    let mut out = FaceRays::default();
+    let t_min = 1e-5 * scale;
+    // Points on the faces of box 0 and box 13 (the middle one), at eighths of a side,
+    // boundary included, and on the plane.
+    let mut origins = Vec::new();
+    for &(lo, hi) in [boxes[0], boxes[13]].iter() {
+        for axis in 0..3 {
+            for face in [lo[axis], hi[axis]] {
+                for u in [0, 1, 3, 8] {
+                    for v in [0, 5, 8] {
+                        let mut p = Vec3::ZERO;
+                        p[axis] = face;
+                        p[(axis + 1) % 3] =
+                            lo[(axis + 1) % 3] + (hi - lo)[(axis + 1) % 3] * u as f32 / 8.0;
+                        p[(axis + 2) % 3] =
+                            lo[(axis + 2) % 3] + (hi - lo)[(axis + 2) % 3] * v as f32 / 8.0;
+                        origins.push(p);
+                    }
+                }
+            }
+        }
+    }
+    for x in [0.0, 0.5, 2.0, 4.25] {
+        for z in [0.0, 1.0, 2.5] {
+            origins.push(Vec3::new(x * scale, floor, z * scale));
+        }
+    }
+    for origin in origins {
+        for axis in 0..3 {
+            for sign in [1.0f32, -1.0] {
+                for zeros in 0..4 {
+                    let mut dir = Vec3::new(
+                        if zeros & 1 == 0 { 0.0 } else { -0.0 },
+                        if zeros & 2 == 0 { 0.0 } else { -0.0 },
+                        0.0,
+                    );
+                    // Put the two signed zeros on the other axes, the unit on `axis`.
+                    let (z0, z1) = (dir.x, dir.y);
+                    dir[(axis + 1) % 3] = z0;
+                    dir[(axis + 2) % 3] = z1;
+                    dir[axis] = sign;
+                    let ray = Ray::new(origin, dir);
+                    out.rays += 1;
+                    let q = ronray::geom::RayQuery::new(ray);
+                    for &(lo, hi) in &boxes {
+                        if let Some((t0, t1)) =
+                            ronray::geom::Aabb::new(lo, hi).intersect(&q, t_min, f32::INFINITY)
+                            && (t0.is_nan() || t1.is_nan())
+                        {
+                            out.non_finite += 1;
+                        }
+                    }
+                    let mut exact = boxes_exact(&boxes, origin, axis, sign, t_min);
+                    // The plane y = floor: crossed by rays along y, from off the plane.
+                    if axis == 1 && origin.y != floor {
+                        let t = (floor - origin.y) * sign;
+                        if t >= t_min && exact.is_none_or(|e| t < e) {
+                            exact = Some(t);
+                        }
+                    }
+                    let got =
+                        accel.intersect::<K>(&objects, &ray, t_min, f32::INFINITY, &mut scratch);
+                    let occluded =
+                        accel.occluded::<K>(&objects, &ray, t_min, f32::INFINITY, &mut scratch);
+                    if occluded != got.is_some() {
+                        out.wrong_occluded += 1;
+                    }
+                    match (got, exact) {
+                        (Some(h), _) if !h.t.is_finite() || !h.bary.is_finite() => {
+                            out.non_finite += 1
+                        }
+                        (Some(h), Some(e)) => {
+                            out.hits += 1;
+                            if (h.t - e).abs() > 4.0 * f32::EPSILON * e.max(scale) {
+                                out.wrong_t += 1;
+                            }
+                        }
+                        (None, None) => {}
+                        _ => out.wrong_hit += 1,
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Axis-aligned rays with +0 and -0 components from points on box faces, edges and corners
+/// and on a plane, at three scales: no NaN, hit or miss as the exact answer, t within 4
+/// ulps of the exact value (`4 eps max(t, size)`). The plain slab test loses boxes.
+#[test]
+fn axis_aligned_rays_on_faces_and_planes() {
+    use ronray::geom::numerics::NaiveBoxes;
+    for scale in [1.0, 1e-3, 1e4] {
+        let robust = face_rays::<Robust>(scale);
+        let naive = face_rays::<NaiveBoxes>(scale);
+        eprintln!("scale {scale:e}: robust {robust:?}\n   naive boxes {naive:?}");
+        assert!(robust.hits > robust.rays / 2, "{robust:?}");
+        assert_eq!(
+            (
+                robust.non_finite,
+                robust.wrong_hit,
+                robust.wrong_t,
+                robust.wrong_occluded
+            ),
+            (0, 0, 0, 0),
+            "scale {scale:e}: {robust:?}"
+        );
+        assert!(
+            naive.wrong_hit > 0,
+            "scale {scale:e}: the plain slab test lost nothing: {naive:?}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Degenerate input inside a mesh.
+
+/// An octahedron (8 good triangles) with degenerate faces mixed in: repeated indices, three
+/// vertices on one line, a vertex repeated under another index, a quad with a repeated
+/// corner, and one very thin sliver that still has an area.
+const DEGENERATE_OBJ: &str = "\
+# octahedron
+v 1 0 0
+v -1 0 0
+v 0 1 0
+v 0 -1 0
+v 0 0 1
+v 0 0 -1
+f 1 3 5
+f 3 2 5
+f 2 4 5
+f 4 1 5
+f 3 1 6
+f 2 3 6
+f 4 2 6
+f 1 4 6
+# degenerate: repeated indices
+f 1 1 3
+f 5 5 5
+# degenerate: on one line
+v 0.25 0.25 0.25
+v 0.5 0.5 0.5
+v 0.75 0.75 0.75
+f 7 8 9
+# degenerate: the same point under another index
+v 1 0 0
+f 1 10 3
+# a quad with a repeated corner: one good triangle and one without area
+f 2 4 4 6
+# a sliver: an area of about 1e-7
+v -0.5 1.2 0.3
+v 0.5 1.2 0.3
+v 0.0 1.2 0.3000001
+f 11 12 13
+";
+
+/// The scene around a mesh of `DEGENERATE_OBJ` at `scale`: Phong lit, with a floor.
+fn degenerate_scene(scale: f64) -> String {
+    format!(
+        r#"Scene(
+    camera: (position: (0.3, 0.8, -4), look_at: (0, 0, 0), up: (0, 1, 0), distance: 1, width: 1, height: 0.75),
+    image: (width: 160, height: 120, samples: 2),
+    lights: [Point(position: (-3, 4, -5), color: (1, 1, 1)), Point(position: (2, 1, -1), color: (0.5, 0.5, 0.5))],
+    shaders: {{
+        "lit": Phong(inner: SingleColor((0.8, 0.3, 0.2)), ambient: (0.05, 0.05, 0.05),
+                     diffuse: 0.8, specular: 0.5, shininess: 20, two_sided: true),
+        "floor": Phong(inner: SingleColor((0.5, 0.5, 0.5)), ambient: (0.05, 0.05, 0.05),
+                       diffuse: 0.8, specular: 0, shininess: 1),
+    }},
+    objects: [
+        Mesh(file: "degenerate.obj", scale: {scale:?}, offset: (0, 0, 0), shader: "lit"),
+        Plane(normal: (0, 1, 0), point: (0, -1.5, 0), shader: "floor"),
+    ],
+)"#
+    )
+}
+
+/// Renders every camera sample of `scene` with kernel `K`, checking the hit record and the
+/// colour; returns (samples, samples that hit the mesh, non-finite values).
+fn render_checked<K: Kernel>(scene: &Scene, accel: &Accel) -> (usize, usize, usize) {
+    let img = &scene.image;
+    let sampler = Sampler::new(img.width, img.height, img.samples, img.pattern);
+    let tracer = Tracer::<K>::new(scene, accel);
+    let mut counts = RayCounts::default();
+    let mut scratch = Scratch::default();
+    let (mut samples, mut mesh_hits, mut bad) = (0, 0, 0);
+    for py in 0..img.height {
+        for px in 0..img.width {
+            if !tracer.pixel(px, py, &mut counts, &mut scratch).is_finite() {
+                bad += 1;
+            }
+            for (x, y) in sampler.points(px, py) {
+                samples += 1;
+                let ray = scene.camera.ray(x, y);
+                if let Some(isect) =
+                    accel.intersect::<K>(&scene.objects, &ray, 1e-5, f32::INFINITY, &mut scratch)
+                {
+                    let object = &scene.objects[isect.object as usize];
+                    mesh_hits += usize::from(matches!(object.shape, Shape::Mesh(_)));
+                    let hit = surface(&object.shape, &isect, &ray);
+                    if !(finite(&hit, isect.t) && hit.uv.is_finite() && isect.bary.is_finite()) {
+                        bad += 1;
+                    }
+                    if !tracer
+                        .trace(&ray, &mut counts, &mut scratch)
+                        .to_vec()
+                        .is_finite()
+                    {
+                        bad += 1;
+                    }
+                }
+            }
+        }
+    }
+    (samples, mesh_hits, bad)
+}
+
+/// An OBJ with zero-area faces (repeated indices, collinear corners, a point repeated under
+/// another index, a quad with a repeated corner) among good ones, at scales from 1e-25 to
+/// 1e12, mirrored, and collapsed by a scale of 0: the loader keeps every triangle with an
+/// area and says how many it skipped; rendering meets no NaN and no panic.
+#[test]
+fn degenerate_meshes_render_without_nan_and_say_what_was_skipped() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("numerics");
+    std::fs::create_dir_all(&dir).expect("the target folder is writable");
+    std::fs::write(dir.join("degenerate.obj"), DEGENERATE_OBJ).expect("writable");
+    for scale in [1.0, -1.0, 0.0, 1e-12, 1e-25, 1e12] {
+        let text = degenerate_scene(scale);
+        let loaded = ronray::scene::load_str(SourceText::new("degenerate.ron", text), &dir)
+            .unwrap_or_else(|e| panic!("scale {scale}: {e:?}"));
+        let warnings: Vec<String> = loaded
+            .warnings
+            .iter()
+            .map(|w| format!("{}: {}", w.kind, w.message))
+            .collect();
+        let mut scene = loaded.scene;
+        let Shape::Mesh(mesh) = &scene.objects[0].shape else {
+            panic!("the first object is the mesh")
+        };
+        let kept = mesh.len();
+        let accel = Accel::build(&mut scene.objects, SplitMethod::Sah);
+        let robust = render_checked::<Robust>(&scene, &accel);
+        let naive = render_checked::<Naive>(&scene, &accel);
+        eprintln!(
+            "scale {scale:e}: kept {kept}, {warnings:?}\n   (samples, on the mesh, non-finite) robust {robust:?}, naive {naive:?}"
+        );
+        let has = |text: &str| warnings.iter().any(|w| w.contains(text));
+        if scale == 0.0 {
+            assert_eq!(kept, 0);
+            assert!(
+                has("nonpositive_scale: mesh scale 0.0 collapses the mesh to a point"),
+                "{warnings:?}"
+            );
+        } else {
+            // 8 faces of the octahedron, the quad's good half and the sliver.
+            assert_eq!(kept, 10, "scale {scale:e}: {warnings:?}");
+            assert!(
+                has(
+                    "degenerate_triangles: skipped 5 of 15 triangles in `degenerate.obj`: they have no area"
+                ),
+                "scale {scale:e}: {warnings:?}"
+            );
+            assert_eq!(has("nonpositive_scale"), scale < 0.0, "{warnings:?}");
+        }
+        if scale.abs() == 1.0 {
+            assert!(robust.1 > 1000, "the mesh is in view: {robust:?}");
+        }
+        assert_eq!(
+            (robust.2, naive.2),
+            (0, 0),
+            "scale {scale:e}: non-finite values"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Grazing rays on planes: no NaN, hit or miss and t as an f64 reference.
+
+/// Planes through points up to 1e6 from the origin, hit by rays from 1e-3 .. 1e3 away at
+/// angles from 1e-8 to 1 radian: outside the bands where f32 rounding may decide either way
+/// (`dir . n` within 4 ulps of the spec's EPS, the origin's distance from the plane within
+/// the rounding of `origin . n`, t within 4 ulps of EPS), hit or miss is the f64 answer
+/// of the spec's rule, and t is within the rounding of its numerator and denominator.
+#[test]
+fn grazing_rays_on_planes_agree_with_f64() {
+    use ronray::geom::Plane;
+    let eps = 1e-5f64;
+    let mut rng = Rng(0x5eed_0007);
+    let (mut rays, mut banded, mut hits) = (0, 0, 0);
+    for _ in 0..50_000 {
+        let n = vec3(rng.unit()).normalize();
+        let point = vec3(rng.unit() * rng.log_uniform(-3.0, 6.0, false));
+        let plane = Plane::new(n, point);
+        let (n64, d64) = (n.as_dvec3(), f64::from(plane.distance()));
+        // A direction at angle 10^-8 .. 1 to the plane, towards or away from it.
+        let tangent = {
+            let w = rng.unit();
+            (w - n64 * w.dot(n64)).normalize()
+        };
+        let angle = rng.log_uniform(-8.0, 0.0, true);
+        let dir = vec3(tangent * angle.cos() + n64 * angle.sin()).normalize();
+        let height = rng.log_uniform(-3.0, 3.0, true);
+        let origin = vec3(point.as_dvec3() + n64 * height + tangent * rng.range(-1e3, 1e3));
+        let ray = Ray::new(origin, dir);
+        rays += 1;
+        let t32 = plane.intersect(&ray, 1e-5, f32::INFINITY);
+        assert!(t32.is_none_or(f32::is_finite), "{ray:?}: t {t32:?}");
+        let (o, d) = (origin.as_dvec3(), dir.as_dvec3());
+        let denom = d.dot(n64);
+        let num = d64 - o.dot(n64);
+        let num_band = 4.0 * U * (o.abs().dot(n64.abs()) + d64.abs());
+        let denom_band = 4.0 * U;
+        let t64 = num / denom;
+        if (denom.abs() - eps).abs() <= denom_band
+            || num.abs() <= num_band
+            || (t64 - eps).abs() <= 4.0 * U * eps
+        {
+            banded += 1;
+            continue;
+        }
+        let expect = (denom.abs() > eps && t64 >= eps).then_some(t64);
+        match (t32, expect) {
+            (Some(t), Some(e)) => {
+                hits += 1;
+                let bound = num_band / denom.abs() + (denom_band / denom.abs() + 4.0 * U) * e;
+                assert!(
+                    (f64::from(t) - e).abs() <= bound,
+                    "{ray:?}: t {t} not {e} (bound {bound})"
+                );
+            }
+            (None, None) => {}
+            (got, _) => panic!("{ray:?}: f32 says {got:?}, f64 says {expect:?}"),
+        }
+    }
+    eprintln!("{rays} rays, {banded} in a rounding band, {hits} hits");
+    assert!(hits > rays / 5 && banded < rays / 10);
+}
