@@ -69,6 +69,10 @@ pub struct Bvh4 {
 pub struct Query4 {
     origin: [f32x4; 3],
     inv: [f32x4; 3],
+    /// `inv` times `1 + 2 gamma(3)`: far distances computed with it are rounded up enough
+    /// that no box the ray touches is culled (pbrt-v4 scales `tFar` instead; the bound is
+    /// the same: four roundings of at most one ulp each stay below `2 gamma(3)`).
+    inv_far: [f32x4; 3],
     neg: [bool; 3],
     /// Some direction component has an infinite reciprocal, so a slab can give
     /// `0 * inf = NaN`.
@@ -82,9 +86,11 @@ impl Query4 {
     pub fn new(q: &RayQuery) -> Self {
         let o = q.ray.origin;
         let i = q.inv_dir;
+        let f = i * (1.0 + 2.0 * gamma(3));
         Self {
             origin: [f32x4::splat(o.x), f32x4::splat(o.y), f32x4::splat(o.z)],
             inv: [f32x4::splat(i.x), f32x4::splat(i.y), f32x4::splat(i.z)],
+            inv_far: [f32x4::splat(f.x), f32x4::splat(f.y), f32x4::splat(f.z)],
             neg: q.dir_is_neg,
             infinite_inv: !i.is_finite(),
         }
@@ -215,6 +221,11 @@ impl Bvh4 {
     /// within `[t_min, t_max]` (bit `i` of the mask for child `i`).
     #[inline(always)]
     fn test<K: Kernel>(node: &Node4, q: &Query4, t_min: f32, t_max: f32) -> (f32x4, u32) {
+        let far_inv = if K::NUMERICS.safe_boxes {
+            &q.inv_far
+        } else {
+            &q.inv
+        };
         let pick = |axis: usize| {
             let (lo, hi) = if q.neg[axis] {
                 (node.max[axis], node.min[axis])
@@ -223,7 +234,7 @@ impl Bvh4 {
             };
             (
                 (lo - q.origin[axis]) * q.inv[axis],
-                (hi - q.origin[axis]) * q.inv[axis],
+                (hi - q.origin[axis]) * far_inv[axis],
             )
         };
         let (mut nx, mut fx) = pick(0);
@@ -242,11 +253,6 @@ impl Bvh4 {
                 fy = fy.is_nan().select(hi, fy);
                 fz = fz.is_nan().select(hi, fz);
             }
-            // Round the far distance up so rounding never culls a box the ray touches.
-            let up = f32x4::splat(1.0 + 2.0 * gamma(3));
-            fx *= up;
-            fy *= up;
-            fz *= up;
         }
         let t0 = nx.fast_max(ny).fast_max(nz).fast_max(f32x4::splat(t_min));
         let t1 = fx.fast_min(fy).fast_min(fz).fast_min(f32x4::splat(t_max));
