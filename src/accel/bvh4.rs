@@ -240,19 +240,17 @@ impl Bvh4 {
         let (mut nx, mut fx) = pick(0);
         let (mut ny, mut fy) = pick(1);
         let (mut nz, mut fz) = pick(2);
-        if K::NUMERICS.safe_boxes {
-            if q.infinite_inv {
-                // 0 * inf: a ray running inside a slab plane. Such a slab must not cut
-                // the interval (Ize, "Robust BVH Ray Traversal").
-                let lo = f32x4::splat(f32::NEG_INFINITY);
-                let hi = f32x4::splat(f32::INFINITY);
-                nx = nx.is_nan().select(lo, nx);
-                ny = ny.is_nan().select(lo, ny);
-                nz = nz.is_nan().select(lo, nz);
-                fx = fx.is_nan().select(hi, fx);
-                fy = fy.is_nan().select(hi, fy);
-                fz = fz.is_nan().select(hi, fz);
-            }
+        if K::NUMERICS.safe_boxes && q.infinite_inv {
+            // 0 * inf: a ray running inside a slab plane. Such a slab must not cut
+            // the interval (Ize, "Robust BVH Ray Traversal").
+            let lo = f32x4::splat(f32::NEG_INFINITY);
+            let hi = f32x4::splat(f32::INFINITY);
+            nx = nx.is_nan().select(lo, nx);
+            ny = ny.is_nan().select(lo, ny);
+            nz = nz.is_nan().select(lo, nz);
+            fx = fx.is_nan().select(hi, fx);
+            fy = fy.is_nan().select(hi, fy);
+            fz = fz.is_nan().select(hi, fz);
         }
         let t0 = nx.fast_max(ny).fast_max(nz).fast_max(f32x4::splat(t_min));
         let t1 = fx.fast_min(fy).fast_min(fz).fast_min(f32x4::splat(t_max));
