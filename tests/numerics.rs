@@ -366,6 +366,9 @@ struct Rehits {
     spawned: usize,
     /// Spawned rays that hit their own surface again.
     rehits: usize,
+    /// ... of them leaving against the surface's normal (where the original's offset along
+    /// a triangle's own normal moves the origin the wrong way).
+    rehits_against_normal: usize,
     /// Non-finite values met on the way (t, point, error bound, normal).
     non_finite: usize,
 }
@@ -468,6 +471,7 @@ fn triangle_rehits(spawn: Spawn, cases: usize) -> Rehits {
             r.spawned += 1;
             if intersect(&tri, &Ray::new(o, w), t_min).is_some() {
                 r.rehits += 1;
+                r.rehits_against_normal += usize::from(w.dot(hit.normal) < 0.0);
             }
         }
     }
@@ -526,6 +530,7 @@ fn sphere_rehits(spawn: Spawn, cases: usize) -> Rehits {
             r.spawned += 1;
             if intersect(&sphere, &Ray::new(o, w), t_min).is_some() {
                 r.rehits += 1;
+                r.rehits_against_normal += usize::from(w.dot(hit.normal) < 0.0);
             }
         }
     }
@@ -575,6 +580,7 @@ fn plane_rehits(spawn: Spawn, cases: usize) -> Rehits {
                 .is_some()
             {
                 r.rehits += 1;
+                r.rehits_against_normal += usize::from(w.dot(normal) < 0.0);
             }
         }
     }

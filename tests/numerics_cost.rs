@@ -1,0 +1,114 @@
+//! What each numerical fix costs (README, "Numerical robustness"): the render time of the
+//! reference scene and of the bench bunny with every fix on, and with each one off.
+//!
+//! Not part of the normal test run (`#[ignore]`: it times, and asserts nothing). Run it with
+//!
+//! ```text
+//! cargo test --release --test numerics_cost -- --ignored --nocapture
+//! ```
+//!
+//! Each render traces every pixel of the scene on the calling thread (the renderer's own
+//! `Tracer`, so everything but the thread pool and the PNG encoding) and is timed by the
+//! CPU time of that thread (`/proc/thread-self/schedstat`, nanoseconds on the CPU), which
+//! time spent waiting for a core does not inflate on a busy machine. Rounds interleave the
+//! configurations; a configuration's cost is the median over rounds of its time divided by
+//! the robust render's time in the same round. The kernel updates that CPU time at each
+//! scheduler tick (every 4 ms here), so each timing covers `NUMERICS_REPS` renders (3) in
+//! a row; `NUMERICS_ROUNDS` sets the rounds (15).
+
+use ronray::accel::{Accel, Scratch, SplitMethod};
+use ronray::geom::numerics::{Kernel, Numerics};
+use ronray::render::{RayCounts, Tracer};
+use ronray::scene::Scene;
+use std::path::Path;
+
+/// Nanoseconds this thread has run on a CPU.
+fn thread_cpu_ns() -> u64 {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat")
+        .expect("Linux: /proc/thread-self/schedstat");
+    text.split_whitespace()
+        .next()
+        .and_then(|n| n.parse().ok())
+        .expect("schedstat starts with the CPU time in ns")
+}
+
+/// Traces every pixel of `scene` `reps` times with kernel `K`; returns the thread's CPU
+/// time per render in seconds and a checksum of the colours (so that nothing is optimised
+/// away).
+fn trace_all<K: Kernel>(scene: &Scene, accel: &Accel, reps: u32) -> (f64, f32) {
+    let tracer = Tracer::<K>::new(scene, accel);
+    let mut counts = RayCounts::default();
+    let mut scratch = Scratch::default();
+    let start = thread_cpu_ns();
+    let mut sum = 0.0;
+    for _ in 0..reps {
+        for py in 0..scene.image.height {
+            for px in 0..scene.image.width {
+                sum += tracer.pixel(px, py, &mut counts, &mut scratch).x;
+            }
+        }
+    }
+    (
+        (thread_cpu_ns() - start) as f64 * 1e-9 / f64::from(reps),
+        sum,
+    )
+}
+
+fn load(path: &str) -> (Scene, Accel) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    let mut scene = ronray::scene::load(&path).expect("the scene loads").scene;
+    let accel = Accel::build(&mut scene.objects, SplitMethod::Sah);
+    (scene, accel)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+#[test]
+#[ignore = "times renders; run with --ignored --nocapture"]
+fn cost_of_each_fix() {
+    let rounds: usize = std::env::var("NUMERICS_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(15);
+    let reps: u32 = std::env::var("NUMERICS_REPS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(3);
+    for path in ["scenes/demo.ron", "scenes/bench/bunny.ron"] {
+        let (scene, accel) = load(path);
+        let configs = Numerics::SUPPORTED;
+        let mut times = vec![Vec::new(); configs.len()];
+        // One untimed pass of each, to warm caches and the page tables.
+        for (_, n) in configs {
+            ronray::with_kernel!(n, K => trace_all::<K>(&scene, &accel, 1));
+        }
+        for round in 0..rounds {
+            for k in 0..configs.len() {
+                // Rotate the order from round to round.
+                let i = (k + round) % configs.len();
+                let (t, _) =
+                    ronray::with_kernel!(configs[i].1, K => trace_all::<K>(&scene, &accel, reps));
+                times[i].push(t);
+            }
+        }
+        println!("{path}: {rounds} rounds of {reps} renders, thread CPU time per render");
+        println!("  numerics          median s   min s    this / robust (median of rounds)");
+        for (i, (name, _)) in configs.iter().enumerate() {
+            let ratios: Vec<f64> = times[i].iter().zip(&times[0]).map(|(t, r)| t / r).collect();
+            println!(
+                "  {name:16}  {:8.4}  {:8.4}   {:.3}",
+                median(times[i].clone()),
+                times[i].iter().copied().fold(f64::INFINITY, f64::min),
+                median(ratios),
+            );
+        }
+    }
+}
