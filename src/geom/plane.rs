@@ -32,9 +32,14 @@ impl Plane {
 
     /// The plane through `a`, `b` and `c`: `normal = normalize((b - a) x (c - a))`, support
     /// point `a`. The caller guarantees the points are not collinear.
+    ///
+    /// The normal is computed in f64, so that points far apart (1e20) or close together
+    /// (1e-20) do not overflow or underflow the cross product.
     #[must_use]
     pub fn from_points(a: Vec3, b: Vec3, c: Vec3) -> Self {
-        Self::new((b - a).cross(c - a).normalize(), a)
+        let (a64, b64, c64) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+        let n = (b64 - a64).cross(c64 - a64).normalize();
+        Self::new(n.as_vec3(), a)
     }
 
     /// The unit normal.
@@ -175,6 +180,14 @@ mod tests {
         // (1,0,0) x (0,0,1) = (0,-1,0)
         assert_eq!(p.normal(), Vec3::NEG_Y);
         assert_eq!(p.support(), Vec3::ZERO);
+    }
+
+    #[test]
+    fn from_points_is_scale_free() {
+        for s in [1e-20f32, 1e-10, 1.0, 1e10, 1e20] {
+            let p = Plane::from_points(Vec3::ZERO, Vec3::X * s, Vec3::Z * s);
+            assert_eq!(p.normal(), Vec3::NEG_Y, "scale {s}");
+        }
     }
 
     #[test]
