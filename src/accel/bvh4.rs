@@ -73,6 +73,9 @@ pub struct Query4 {
     /// that no box the ray touches is culled (pbrt-v4 scales `tFar` instead; the bound is
     /// the same: four roundings of at most one ulp each stay below `2 gamma(3)`).
     inv_far: [f32x4; 3],
+    /// `inv` times `1 - 2 gamma(3)`: positive near distances rounded down by as much, so a
+    /// primitive a few ulps in front of its box's computed entry is not culled either.
+    inv_near: [f32x4; 3],
     neg: [bool; 3],
     /// Some direction component has an infinite reciprocal, so a slab can give
     /// `0 * inf = NaN`.
@@ -87,10 +90,12 @@ impl Query4 {
         let o = q.ray.origin;
         let i = q.inv_dir;
         let f = i * (1.0 + 2.0 * gamma(3));
+        let n = i * (1.0 - 2.0 * gamma(3));
         Self {
             origin: [f32x4::splat(o.x), f32x4::splat(o.y), f32x4::splat(o.z)],
             inv: [f32x4::splat(i.x), f32x4::splat(i.y), f32x4::splat(i.z)],
             inv_far: [f32x4::splat(f.x), f32x4::splat(f.y), f32x4::splat(f.z)],
+            inv_near: [f32x4::splat(n.x), f32x4::splat(n.y), f32x4::splat(n.z)],
             neg: q.dir_is_neg,
             infinite_inv: !i.is_finite(),
         }
@@ -221,10 +226,10 @@ impl Bvh4 {
     /// within `[t_min, t_max]` (bit `i` of the mask for child `i`).
     #[inline(always)]
     fn test<K: Kernel>(node: &Node4, q: &Query4, t_min: f32, t_max: f32) -> (f32x4, u32) {
-        let far_inv = if K::NUMERICS.safe_boxes {
-            &q.inv_far
+        let (near_inv, far_inv) = if K::NUMERICS.safe_boxes {
+            (&q.inv_near, &q.inv_far)
         } else {
-            &q.inv
+            (&q.inv, &q.inv)
         };
         let pick = |axis: usize| {
             let (lo, hi) = if q.neg[axis] {
@@ -233,7 +238,7 @@ impl Bvh4 {
                 (node.min[axis], node.max[axis])
             };
             (
-                (lo - q.origin[axis]) * q.inv[axis],
+                (lo - q.origin[axis]) * near_inv[axis],
                 (hi - q.origin[axis]) * far_inv[axis],
             )
         };

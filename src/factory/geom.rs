@@ -49,12 +49,15 @@ pub fn plane(normal: Vec3, point: Vec3) -> Result<Plane, FactoryError> {
 /// Whether `u x v` is negligible against `|u| |v|`: the angle between them is zero within
 /// EPS (scale-free, so tiny and huge geometry is judged alike), or an edge has no length.
 fn nearly_parallel(u: Vec3, v: Vec3) -> bool {
+    // In f64: the f32 cross product and lengths overflow beyond about 1e19 and underflow
+    // below 1e-19, which would refuse well-shaped huge or tiny triangles as collinear.
+    let (u, v) = (u.as_dvec3(), v.as_dvec3());
     let (lu, lv) = (u.length(), v.length());
     if !(lu.is_normal() && lv.is_normal()) {
         return true;
     }
     let sin = u.cross(v).length() / (lu * lv);
-    sin.is_nan() || sin <= EPS
+    sin.is_nan() || sin <= f64::from(EPS)
 }
 
 /// The plane through three points: normal `normalize((b - a) x (c - a))`, support point `a`.
@@ -167,8 +170,11 @@ mod tests {
         let e = plane_from_points(Vec3::ZERO, Vec3::X, Vec3::X * 3.0).unwrap_err();
         assert_eq!(e.kind, ErrorKind::InvalidArgument);
         assert!(plane_from_points(Vec3::ZERO, Vec3::ZERO, Vec3::X).is_err());
-        // Tiny but well-shaped: accepted, the test is scale-free.
+        // Tiny or huge but well-shaped: accepted, the test is scale-free.
         assert!(plane_from_points(Vec3::ZERO, Vec3::X * 1e-8, Vec3::Z * 1e-8).is_ok());
+        assert!(plane_from_points(Vec3::ZERO, Vec3::X * 1e20, Vec3::Y * 1e20).is_ok());
+        assert!(triangle(Vec3::ZERO, Vec3::X * 1e20, Vec3::Y * 1e20).is_ok());
+        assert!(triangle(Vec3::ZERO, Vec3::X * 1e-20, Vec3::Y * 1e-20).is_ok());
     }
 
     #[test]
