@@ -68,7 +68,7 @@ pub fn run(args: &BenchArgs) -> Outcome {
     } else {
         args.scenes.clone()
     };
-    if scenes.is_empty() {
+    if scenes.is_empty() && !args.rays_only {
         eprint_error(
             "no scenes to benchmark: scenes/bench/*.ron not found; run from the repository root",
         );
