@@ -223,7 +223,7 @@ impl Bvh {
                 1.0
             }
         };
-        let mut sizes = std::collections::BTreeMap::new();
+        let mut sizes: Vec<usize> = Vec::new();
         let mut stack = vec![(0usize, 0usize)];
         while let Some((i, depth)) = stack.pop() {
             let n = &self.nodes[i];
@@ -233,7 +233,11 @@ impl Bvh {
                 s.items += n.count as usize;
                 s.largest_leaf = s.largest_leaf.max(n.count as usize);
                 s.smallest_leaf = s.smallest_leaf.min(n.count as usize);
-                *sizes.entry(n.count as usize).or_insert(0) += 1;
+                let size = n.count as usize;
+                if sizes.len() <= size {
+                    sizes.resize(size + 1, 0);
+                }
+                sizes[size] += 1;
                 s.sah_cost += relative(&n.bounds) * f64::from(n.count);
             } else {
                 s.sah_cost += relative(&n.bounds) * f64::from(sah::TRAVERSAL_COST);
@@ -242,7 +246,11 @@ impl Bvh {
                 stack.push((n.offset as usize, depth + 1));
             }
         }
-        s.leaf_sizes = sizes.into_iter().collect();
+        s.leaf_sizes = sizes
+            .into_iter()
+            .enumerate()
+            .filter(|&(_, n)| n > 0)
+            .collect();
         s
     }
 

@@ -130,26 +130,28 @@ impl Bvh4 {
 
     /// Builds the wide node for binary inner node `i`; returns its index.
     fn collapse(&mut self, nodes2: &[super::bvh::Node], i: usize) -> u32 {
-        let children_of = |i: usize| [i + 1, nodes2[i].offset as usize];
-        let mut kids: Vec<usize> = children_of(i).to_vec();
-        // Open the largest inner child until there are four.
-        while kids.len() < 4 {
-            let Some((k, _)) = kids
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| !nodes2[**c].is_leaf())
-                .max_by(|a, b| {
-                    nodes2[*a.1]
-                        .bounds
-                        .surface_area()
-                        .total_cmp(&nodes2[*b.1].bounds.surface_area())
-                })
-            else {
-                break;
-            };
-            let c = kids.remove(k);
-            kids.splice(k..k, children_of(c));
+        // Open the largest inner child until there are four, keeping the order (a
+        // child's two children take its place).
+        let mut kids = [i + 1, nodes2[i].offset as usize, 0, 0];
+        let mut len = 2;
+        while len < 4 {
+            let mut open = None;
+            let mut largest = f32::NEG_INFINITY;
+            for (k, &c) in kids[..len].iter().enumerate() {
+                let area = nodes2[c].bounds.surface_area();
+                if !nodes2[c].is_leaf() && area > largest {
+                    largest = area;
+                    open = Some(k);
+                }
+            }
+            let Some(k) = open else { break };
+            let c = kids[k];
+            kids.copy_within(k + 1..len, k + 2);
+            kids[k] = c + 1;
+            kids[k + 1] = nodes2[c].offset as usize;
+            len += 1;
         }
+        let kids = &kids[..len];
         let index = self.nodes.len();
         self.nodes.push(Node4 {
             min: [f32x4::splat(f32::INFINITY); 3],

@@ -22,27 +22,13 @@ use crate::geom::{Aabb, Intersection, Plane, Ray, RayQuery, Shape, Sphere, Trian
 use crate::scene::Object;
 use glam::Vec2;
 
-/// Reorders `v` so that `v[k]` becomes the old `v[order[k]]`, following the permutation's
-/// cycles instead of copying (a million-triangle mesh is 36 MB).
-fn permute_in_place<T: Copy>(v: &mut [T], mut order: Vec<u32>) {
-    const DONE: u32 = u32::MAX;
-    for start in 0..v.len() {
-        if order[start] == DONE {
-            continue;
-        }
-        let first = v[start];
-        let mut k = start;
-        loop {
-            let from = order[k] as usize;
-            order[k] = DONE;
-            if from == start {
-                v[k] = first;
-                break;
-            }
-            v[k] = v[from];
-            k = from;
-        }
-    }
+/// Reorders `v` so that `v[k]` becomes the old `v[order[k]]`: a parallel gather into a
+/// new array (following the permutation's cycles in place saves the copy but misses the
+/// cache on every step: 75 ms instead of 15 for a million triangles).
+fn permute_in_place<T: Copy + Send + Sync>(v: &mut Vec<T>, order: Vec<u32>) {
+    use rayon::prelude::*;
+    let gathered: Vec<T> = order.par_iter().map(|&k| v[k as usize]).collect();
+    *v = gathered;
 }
 
 /// One kind of bounded primitive, in a BVH: the primitives in leaf order and, for each, its
@@ -64,7 +50,7 @@ impl<T> Default for Layer<T> {
     }
 }
 
-impl<T: Copy> Layer<T> {
+impl<T: Copy + Send + Sync> Layer<T> {
     fn build(
         mut items: Vec<(T, u32)>,
         bounds: impl Fn(&T) -> Aabb + Sync,

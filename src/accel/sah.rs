@@ -205,7 +205,7 @@ fn build_at(
         match sorted_split(items, bounds, packed) {
             Some((axis, mid, cost)) if !(n <= MAX_LEAF && leaf_cost <= cost) => {
                 return split_at(
-                    items, first, depth, slots, base, node_box, axis, mid, packed,
+                    items, first, depth, slots, base, node_box, axis, mid, packed, None,
                 );
             }
             _ if fits => {
@@ -215,8 +215,11 @@ fn build_at(
             _ => {}
         }
     }
-    let (axis, mid) = match best_split(items, bounds, packed) {
-        Some(s) if !(n <= MAX_LEAF && leaf_cost <= s.cost) => (s.axis, s.partition(items)),
+    let (axis, mid, children) = match best_split(items, bounds, packed) {
+        Some(s) if !(n <= MAX_LEAF && leaf_cost <= s.cost) => {
+            let (mid, left, right) = s.partition(items);
+            (s.axis, mid, Some((left, right)))
+        }
         // A leaf is cheaper, and may be one.
         Some(_) => {
             slots[0] = Node::leaf(node_box, first as u32, n as u16);
@@ -227,10 +230,10 @@ fn build_at(
             slots[0] = Node::leaf(node_box, first as u32, n as u16);
             return;
         }
-        None => (0, n / 2),
+        None => (0, n / 2, None),
     };
     split_at(
-        items, first, depth, slots, base, node_box, axis, mid, packed,
+        items, first, depth, slots, base, node_box, axis, mid, packed, children,
     );
 }
 
@@ -247,24 +250,26 @@ fn split_at(
     axis: usize,
     mid: usize,
     packed: bool,
+    children: Option<(Bounds, Bounds)>,
 ) {
     let n = items.len();
     let (lo_items, hi_items) = items.split_at_mut(mid);
+    let (lo_bounds, hi_bounds) =
+        children.unwrap_or_else(|| (Bounds::of(lo_items), Bounds::of(hi_items)));
     let (lo_slots, hi_slots) = slots[1..].split_at_mut(2 * mid - 1);
     let second = base + 2 * mid;
     let (lo_base, hi_base) = (base + 1, second);
-    let go = |items: &mut [Item], first: usize, slots: &mut [Node], base: usize| {
-        let b = Bounds::of(items);
-        build_at(items, first, &b, depth + 1, slots, base, packed);
+    let go = |items: &mut [Item], first: usize, slots: &mut [Node], base: usize, b: &Bounds| {
+        build_at(items, first, b, depth + 1, slots, base, packed);
     };
     if n >= PARALLEL_THRESHOLD {
         rayon::join(
-            || go(lo_items, first, lo_slots, lo_base),
-            || go(hi_items, first + mid, hi_slots, hi_base),
+            || go(lo_items, first, lo_slots, lo_base, &lo_bounds),
+            || go(hi_items, first + mid, hi_slots, hi_base, &hi_bounds),
         );
     } else {
-        go(lo_items, first, lo_slots, lo_base);
-        go(hi_items, first + mid, hi_slots, hi_base);
+        go(lo_items, first, lo_slots, lo_base, &lo_bounds);
+        go(hi_items, first + mid, hi_slots, hi_base, &hi_bounds);
     }
     // The root's slot comes before both children's ranges.
     slots[0] = Node::inner(node_box, second as u32, axis as u8);
@@ -345,18 +350,22 @@ impl Split {
         bins_of(item.centroid2(), self.lo, self.scale, self.bins)[self.axis] <= self.bin
     }
 
-    /// Moves the left items to the front; returns how many there are.
-    fn partition(&self, items: &mut [Item]) -> usize {
+    /// Moves the left items to the front; returns how many there are, and the bounds of
+    /// both sides (gathered on the way, which saves the children a pass over their items).
+    fn partition(&self, items: &mut [Item]) -> (usize, Bounds, Bounds) {
+        let (mut left, mut right) = (Bounds::empty(), Bounds::empty());
         let (mut i, mut j) = (0, items.len());
         while i < j {
             if self.goes_left(&items[i]) {
+                left.grow(&items[i]);
                 i += 1;
             } else {
                 j -= 1;
                 items.swap(i, j);
+                right.grow(&items[j]);
             }
         }
-        i
+        (i, left, right)
     }
 }
 
