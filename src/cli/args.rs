@@ -151,6 +151,9 @@ pub struct BenchArgs {
     /// Runs per scene; the median is shown.
     #[arg(long, default_value_t = 3, value_name = "N")]
     pub runs: usize,
+    /// How the renders build their BVHs (`ronray render --bvh`).
+    #[arg(long, value_enum, default_value_t = Bvh::Sah, value_name = "BUILDER")]
+    pub bvh: Bvh,
     /// Only the ray-casting benchmark.
     #[arg(long, conflicts_with = "no_rays")]
     pub rays_only: bool,

@@ -205,6 +205,10 @@ fn time_scene(
         if let Some(t) = args.threads {
             cmd.arg("--threads").arg(t.to_string());
         }
+        cmd.arg("--bvh").arg(match args.bvh {
+            super::args::Bvh::Sah => "sah",
+            super::args::Bvh::Spec => "spec",
+        });
         let start = Instant::now();
         let o = cmd
             .output()
