@@ -76,41 +76,9 @@ impl LightVisibility for NoShadows {
     }
 }
 
-/// The surface record the tracer builds for the winning hit (`render::tracer`), from the
-/// shapes' public functions.
+/// The surface record the tracer builds for the winning hit.
 fn surface(shape: &Shape, isect: &Intersection, ray: &Ray) -> SurfaceHit {
-    let triangle = |t: &ronray::geom::Triangle| {
-        let (point, point_error) = t.hit_point(isect.bary);
-        SurfaceHit {
-            point,
-            point_error,
-            normal: t.normal(),
-            uv: isect.bary,
-        }
-    };
-    match shape {
-        Shape::Plane(p) => {
-            let (point, point_error) = p.hit_point(ray, isect.t);
-            SurfaceHit {
-                point,
-                point_error,
-                normal: p.normal(),
-                uv: p.uv(point),
-            }
-        }
-        Shape::Sphere(s) => {
-            let (point, point_error) = s.hit_point(ray, isect.t);
-            let normal = s.normal(point);
-            SurfaceHit {
-                point,
-                point_error,
-                normal,
-                uv: s.uv(normal),
-            }
-        }
-        Shape::Triangle(t) => triangle(t),
-        Shape::Mesh(m) => triangle(&m.triangles[isect.triangle as usize]),
-    }
+    ronray::render::tracer::surface(shape, isect, ray, true)
 }
 
 /// The colour along a camera ray with every light visible, and the object hit.

@@ -83,9 +83,10 @@ impl<'a, K: Kernel> Tracer<'a, K> {
     }
 }
 
-/// The surface record of the winning hit.
+/// The surface record of the winning hit (the UV only if `needs_uv`).
 #[inline]
-fn surface(shape: &Shape, isect: &Intersection, ray: &Ray, needs_uv: bool) -> SurfaceHit {
+#[must_use]
+pub fn surface(shape: &Shape, isect: &Intersection, ray: &Ray, needs_uv: bool) -> SurfaceHit {
     match shape {
         Shape::Plane(p) => {
             let (point, point_error) = p.hit_point(ray, isect.t);
