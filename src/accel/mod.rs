@@ -267,46 +267,34 @@ impl Accel {
                     Some(t_max)
                 });
         }
-        let triangles = &self.triangles;
-        if !triangles.items.is_empty() {
-            let tri_ray = TriangleRay::new(ray);
-            t_max =
-                triangles
-                    .bvh
-                    .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
-                        let mut hit = None;
-                        for k in first..first + count {
-                            let t = &triangles.items[k as usize];
-                            if let Some(h) =
-                                K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max)
-                            {
-                                t_max = h.t;
-                                hit = Some(Intersection {
-                                    t: h.t,
-                                    object: triangles.objects[k as usize],
-                                    triangle: 0,
-                                    bary: h.bary,
-                                });
-                            }
-                        }
-                        best = hit.or(best);
-                        hit.map(|h| h.t)
-                    });
+        if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
+            return best;
         }
+        let tri_ray = TriangleRay::new(ray);
+        let triangles = &self.triangles;
+        t_max = triangles
+            .bvh
+            .intersect::<K>(&q, top, t_min, t_max, |first, count, t_max| {
+                let (k, h) =
+                    nearest_triangle::<K>(&triangles.items, first, count, &tri_ray, t_min, t_max)?;
+                let object = triangles.objects[k as usize];
+                best = Some(Intersection {
+                    t: h.t,
+                    object,
+                    triangle: 0,
+                    bary: h.bary,
+                });
+                Some(h.t)
+            });
         let meshes = &self.meshes;
         meshes
             .bvh
             .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
                 let mut hit = None;
-                for k in first..first + count {
-                    if let Some(h) = self.intersect_mesh::<K>(
-                        objects,
-                        meshes.items[k as usize],
-                        &q,
-                        t_min,
-                        t_max,
-                        mesh,
-                    ) {
+                for &object in &meshes.items[first as usize..(first + count) as usize] {
+                    if let Some(h) =
+                        self.intersect_mesh::<K>(objects, object, &q, &tri_ray, t_min, t_max, mesh)
+                    {
                         t_max = h.t;
                         hit = Some(h);
                     }
@@ -318,11 +306,13 @@ impl Accel {
     }
 
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn intersect_mesh<K: Kernel>(
         &self,
         objects: &[Object],
         object: u32,
         q: &RayQuery,
+        tri_ray: &TriangleRay,
         t_min: f32,
         t_max: f32,
         stack: &mut bvh4::Stack,
@@ -331,25 +321,17 @@ impl Accel {
             return None;
         };
         let bvh = self.mesh_bvhs[object as usize].as_ref()?;
-        let triangles = &mesh.triangles;
-        let tri_ray = TriangleRay::new(&q.ray);
         let mut found = None;
-        bvh.intersect::<K>(q, stack, t_min, t_max, |first, count, mut t_max| {
-            let mut hit = None;
-            for k in first..first + count {
-                let t = &triangles[k as usize];
-                if let Some(h) = K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max) {
-                    t_max = h.t;
-                    hit = Some(Intersection {
-                        t: h.t,
-                        object,
-                        triangle: k,
-                        bary: h.bary,
-                    });
-                }
-            }
-            found = hit.or(found);
-            hit.map(|h| h.t)
+        bvh.intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
+            let (k, h) =
+                nearest_triangle::<K>(&mesh.triangles, first, count, tri_ray, t_min, t_max)?;
+            found = Some(Intersection {
+                t: h.t,
+                object,
+                triangle: k,
+                bary: h.bary,
+            });
+            Some(h.t)
         });
         found
     }
@@ -390,19 +372,17 @@ impl Accel {
                 return true;
             }
         }
+        if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
+            return false;
+        }
         let tri_ray = TriangleRay::new(ray);
         let triangles = &self.triangles.items;
-        if !triangles.is_empty()
-            && self
-                .triangles
-                .bvh
-                .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                    triangles[first as usize..(first + count) as usize]
-                        .iter()
-                        .any(|t| {
-                            K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max).is_some()
-                        })
-                })
+        if self
+            .triangles
+            .bvh
+            .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
+                any_triangle::<K>(triangles, first, count, &tri_ray, t_min, t_max)
+            })
         {
             return true;
         }
@@ -420,16 +400,48 @@ impl Accel {
                             return false;
                         };
                         bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
-                            m.triangles[first as usize..(first + count) as usize]
-                                .iter()
-                                .any(|t| {
-                                    K::triangle_prepared(t.a, t.b, t.c, &tri_ray, t_min, t_max)
-                                        .is_some()
-                                })
+                            any_triangle::<K>(&m.triangles, first, count, &tri_ray, t_min, t_max)
                         })
                     })
             })
     }
+}
+
+/// The nearest hit among `tris[first..first + count]` within `[t_min, t_max]`, as testing
+/// them in order finds it: its index and hit.
+#[inline(always)]
+fn nearest_triangle<K: Kernel>(
+    tris: &[Triangle],
+    first: u32,
+    count: u32,
+    ray: &TriangleRay,
+    t_min: f32,
+    mut t_max: f32,
+) -> Option<(u32, crate::geom::TriangleHit)> {
+    let mut hit = None;
+    for k in first..first + count {
+        let t = &tris[k as usize];
+        if let Some(h) = K::triangle_prepared(t.a, t.b, t.c, ray, t_min, t_max) {
+            t_max = h.t;
+            hit = Some((k, h));
+        }
+    }
+    hit
+}
+
+/// Whether any of `tris[first..first + count]` blocks the ray within `[t_min, t_max]`.
+#[inline(always)]
+fn any_triangle<K: Kernel>(
+    tris: &[Triangle],
+    first: u32,
+    count: u32,
+    ray: &TriangleRay,
+    t_min: f32,
+    t_max: f32,
+) -> bool {
+    tris[first as usize..(first + count) as usize]
+        .iter()
+        .any(|t| K::triangle_prepared(t.a, t.b, t.c, ray, t_min, t_max).is_some())
 }
 
 fn objects_bounds(objects: &[Object], object: u32) -> Aabb {
