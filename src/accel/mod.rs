@@ -10,6 +10,7 @@
 
 pub(crate) mod bvh;
 pub(crate) mod bvh4;
+pub mod instance;
 mod sah;
 mod spec;
 
@@ -121,6 +122,7 @@ pub struct Accel {
     triangles: Layer<Triangle>,
     meshes: Layer<u32>,
     mesh_bvhs: Vec<Option<Bvh4>>,
+    instances: instance::InstanceLayer,
     stats: AccelStats,
 }
 
@@ -145,6 +147,8 @@ pub struct AccelStats {
     pub unbounded: usize,
     /// Four-wide nodes traced, over all trees.
     pub wide_nodes: usize,
+    /// Instances and the distinct meshes behind them (README, "Instances").
+    pub instances: instance::InstanceStats,
 }
 
 impl Accel {
@@ -177,8 +181,12 @@ impl Accel {
                     mesh_bvhs[i] = Some(wide);
                     meshes.push((index, index));
                 }
+                Shape::Instance(_) => {}
             }
         }
+        let (instances, instance_stats) = instance::InstanceLayer::build(objects, method);
+        stats.wide_nodes += instances.wide_nodes();
+        stats.instances = instance_stats;
         let mut layer = |name: &'static str, n: usize, s: BvhStats, wide: usize| {
             if n > 0 {
                 stats.layers.push((name, s));
@@ -199,6 +207,7 @@ impl Accel {
             triangles,
             meshes,
             mesh_bvhs,
+            instances,
             stats,
         }
     }
@@ -266,6 +275,14 @@ impl Accel {
                     });
                     Some(t_max)
                 });
+        }
+        if !self.instances.is_empty()
+            && let Some(h) = self
+                .instances
+                .intersect::<K>(objects, ray, &q, t_min, t_max, top, mesh)
+        {
+            t_max = h.t;
+            best = Some(h);
         }
         if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
             return best;
@@ -372,6 +389,13 @@ impl Accel {
                 return true;
             }
         }
+        if !self.instances.is_empty()
+            && self
+                .instances
+                .occluded::<K>(objects, ray, &q, t_min, t_max, top, mesh)
+        {
+            return true;
+        }
         if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
             return false;
         }
@@ -410,7 +434,7 @@ impl Accel {
 /// The nearest hit among `tris[first..first + count]` within `[t_min, t_max]`, as testing
 /// them in order finds it: its index and hit.
 #[inline(always)]
-fn nearest_triangle<K: Kernel>(
+pub(super) fn nearest_triangle<K: Kernel>(
     tris: &[Triangle],
     first: u32,
     count: u32,
@@ -573,6 +597,7 @@ mod tests {
                         consider(t.intersect(ray, 1e-5, f32::INFINITY).map(|h| h.t));
                     }
                 }
+                Shape::Instance(_) => unreachable!("instance.rs tests instances"),
             }
         }
         best

@@ -323,6 +323,25 @@ fn print_stats(s: &RenderStats) {
     for (object, m) in &b.meshes {
         tree(&format!("        objects[{object}] mesh"), m);
     }
+    let inst = &b.instances;
+    if inst.instances > 0 {
+        println!(
+            "        instances: {} placements of {} unique {}, each mesh read and built once",
+            inst.instances,
+            inst.unique_meshes,
+            if inst.unique_meshes == 1 {
+                "mesh"
+            } else {
+                "meshes"
+            }
+        );
+        if let Some(top) = &inst.top {
+            tree("        instances (top level)", top);
+        }
+        for (object, m) in &inst.meshes {
+            tree(&format!("        objects[{object}] shared mesh"), m);
+        }
+    }
     let t = &s.time;
     println!(
         "time    load {:.3} s, build {:.3} s, render {:.3} s, write {:.3} s, total {:.3} s",

@@ -72,6 +72,8 @@ pub fn contents_summary(loaded: &Loaded) -> String {
         }
     };
     let (mut planes, mut spheres, mut triangles, mut meshes, mut mesh_triangles) = (0, 0, 0, 0, 0);
+    let (mut instances, mut shared_triangles) = (0, 0);
+    let mut shared = std::collections::HashSet::new();
     for o in &scene.objects {
         match &o.shape {
             Shape::Plane(_) => planes += 1,
@@ -80,6 +82,12 @@ pub fn contents_summary(loaded: &Loaded) -> String {
             Shape::Mesh(m) => {
                 meshes += 1;
                 mesh_triangles += m.len();
+            }
+            Shape::Instance(i) => {
+                instances += 1;
+                if shared.insert(std::sync::Arc::as_ptr(&i.prototype)) {
+                    shared_triangles += i.prototype.mesh.len();
+                }
             }
         }
     }
@@ -98,6 +106,14 @@ pub fn contents_summary(loaded: &Loaded) -> String {
             "{} of {}",
             plural(meshes, "mesh", "meshes"),
             plural(mesh_triangles, "triangle", "triangles")
+        ));
+    }
+    if instances > 0 {
+        kinds.push(format!(
+            "{} of {} ({})",
+            plural(instances, "instance", "instances"),
+            plural(shared.len(), "mesh", "meshes"),
+            plural(shared_triangles, "triangle", "triangles")
         ));
     }
     let objects = plural(scene.objects.len(), "object", "objects");

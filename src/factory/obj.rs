@@ -58,6 +58,17 @@ pub struct ObjImport {
 /// and column: malformed `v` or `f` lines, face indices out of range, vertices that are not
 /// finite after scaling.
 pub fn import(args: &ObjArgs) -> Result<ObjImport, Diagnostic> {
+    let (path, shader, offset) = check_args(args)?;
+    let bytes = read(path, args.file_as_written.as_deref())?;
+    parse(path, &bytes, shader, args.scale, offset)
+}
+
+/// The checks of [`import`] that come before the file is read, in their order: the file,
+/// the shader and the offset given, the offset and the scale finite.
+///
+/// # Errors
+/// The first of them that fails.
+pub fn check_args(args: &ObjArgs) -> Result<(&Path, ShaderId, Vec3), Diagnostic> {
     let path = args.file.as_deref().ok_or_else(|| {
         Diagnostic::invalid("file", "mesh needs an OBJ file, but `file` is missing")
     })?;
@@ -87,8 +98,7 @@ pub fn import(args: &ObjArgs) -> Result<ObjImport, Diagnostic> {
         )
         .with_label("expected a finite number"));
     }
-    let bytes = read(path, args.file_as_written.as_deref())?;
-    parse(path, &bytes, shader, args.scale, offset)
+    Ok((path, shader, offset))
 }
 
 fn read(path: &Path, as_written: Option<&str>) -> Result<Vec<u8>, Diagnostic> {

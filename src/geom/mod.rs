@@ -15,6 +15,7 @@ pub(crate) mod ray;
 pub mod robust;
 pub(crate) mod sphere;
 pub(crate) mod sphere4;
+pub mod transform;
 pub mod triangle;
 
 pub use bbox::Aabb;
@@ -38,6 +39,8 @@ pub enum Shape {
     Triangle(Triangle),
     /// A triangle mesh imported from an OBJ file.
     Mesh(Mesh),
+    /// A placement of a shared mesh (README, "Instances").
+    Instance(Box<crate::accel::instance::Instance>),
 }
 
 impl Shape {
@@ -70,6 +73,7 @@ impl Shape {
             }
             Shape::Triangle(t) => triangle_surface(t, isect),
             Shape::Mesh(m) => triangle_surface(&m.triangles[isect.triangle as usize], isect),
+            Shape::Instance(i) => i.surface(isect),
         }
     }
 
@@ -81,6 +85,7 @@ impl Shape {
             Shape::Sphere(s) => s.bounds(),
             Shape::Triangle(t) => t.bounds(),
             Shape::Mesh(m) => m.bounds(),
+            Shape::Instance(i) => i.bounds(),
         }
     }
 
@@ -97,7 +102,7 @@ impl Shape {
             Shape::Plane(_) => "plane",
             Shape::Sphere(_) => "sphere",
             Shape::Triangle(_) => "triangle",
-            Shape::Mesh(_) => "mesh",
+            Shape::Mesh(_) | Shape::Instance(_) => "mesh",
         }
     }
 }

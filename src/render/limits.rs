@@ -47,6 +47,7 @@ impl Cost {
             .map(|o| match &o.shape {
                 Shape::Triangle(_) => 1,
                 Shape::Mesh(m) => m.len() as u64,
+                Shape::Instance(i) => i.prototype.mesh.len() as u64,
                 Shape::Plane(_) | Shape::Sphere(_) => 0,
             })
             .sum();

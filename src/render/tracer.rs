@@ -84,7 +84,10 @@ impl<'a, K: Kernel> Tracer<'a, K> {
         let object = &objects[isect.object as usize];
         let needs = self.scene.shaders.needs(object.shader);
         let hit = object.shape.surface(&isect, ray, needs.uv);
-        let on_triangle = matches!(object.shape, Shape::Triangle(_) | Shape::Mesh(_));
+        let on_triangle = matches!(
+            object.shape,
+            Shape::Triangle(_) | Shape::Mesh(_) | Shape::Instance(_)
+        );
         let mut shadows = ShadowRays {
             tracer: self,
             counts,

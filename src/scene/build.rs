@@ -28,6 +28,8 @@ use glam::{DVec3, Vec3};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
+mod place;
+
 /// An error of `kind` at `path`.
 fn error_at(kind: ErrorKind, path: ScenePath, message: impl Into<String>) -> Diagnostic {
     Diagnostic::error(kind, message).at_path(&path)
@@ -129,6 +131,8 @@ struct Builder<'a> {
     /// The note listing the defined shaders, once made.
     defined: Option<String>,
     findings: Vec<Diagnostic>,
+    /// How often each OBJ file is placed, and the meshes read for instances.
+    places: place::Places,
     table: ShaderTable,
     named: Vec<Named>,
     used: Vec<bool>,
@@ -213,6 +217,7 @@ pub(crate) fn build_full(
         too_deep: false,
         defined: None,
         findings: Vec::new(),
+        places: place::Places::count(def, base_dir),
         table,
         named: vec![Named::Unvisited; def.shaders.0.len()],
         used: vec![false; def.shaders.0.len()],
@@ -614,9 +619,16 @@ impl Builder<'_> {
             scale,
             offset,
             shader,
+            transform,
         } = o
         {
+            if let Some(placed) = self.instance(file, *scale, offset, shader, transform, path) {
+                return placed;
+            }
             return self.mesh(file, *scale, offset, shader, path);
+        }
+        if let Some(placed) = self.transformed(o, path) {
+            return placed;
         }
         let origin = self.origin;
         let make = |at: &dyn Fn(Vec3Def) -> Vec3| match o {
@@ -696,49 +708,13 @@ impl Builder<'_> {
         });
         match imported {
             Ok(import) => {
-                if scale <= 0.0 {
-                    let what = if scale == 0.0 {
-                        "collapses the mesh to a point"
-                    } else {
-                        "mirrors the mesh through the origin"
-                    };
-                    self.findings.push(
-                        warning_at(Warning::NonpositiveScale, path.field("scale"), format!("mesh scale {} {what}", factory::num(scale)))
-                            .with_label("scale <= 0")
-                            .with_help("a scale <= 0 is legal, but usually a sign slip; use a positive scale to keep the mesh as modelled"),
-                    );
-                }
                 let file_name = file.as_option().cloned().unwrap_or_default();
-                // At scale 0 every triangle collapses, which the scale's warning says.
-                if import.skipped_degenerate > 0 && scale != 0.0 {
-                    let (n, total) = (import.skipped_degenerate, import.triangles);
-                    let (them, have, s) = if n == 1 {
-                        ("it", "has", "")
-                    } else {
-                        ("they", "have", "s")
-                    };
-                    self.findings.push(
-                        warning_at(Warning::DegenerateTriangles,
-                            path.field("file"),
-                            format!(
-                                "skipped {n} of {total} triangles in `{file_name}`: {them} {have} no area"
-                            ),
-                        )
-                        .with_label(format!("{n} degenerate triangle{s} skipped")),
-                    );
-                }
-                if import.mesh.is_empty() && import.skipped_degenerate == 0 {
-                    self.findings.push(
-                        warning_at(
-                            Warning::EmptyMesh,
-                            path.field("file"),
-                            format!(
-                                "mesh has no triangles: `{file_name}` has no faces (`f` lines)"
-                            ),
-                        )
-                        .with_label("no triangles in this file"),
-                    );
-                }
+                let counts = (
+                    import.skipped_degenerate,
+                    import.triangles,
+                    import.mesh.is_empty(),
+                );
+                self.mesh_warnings(scale, &file_name, counts, path);
                 (
                     Some(Object {
                         shape: Shape::Mesh(import.mesh),
@@ -757,6 +733,58 @@ impl Builder<'_> {
                 self.findings.push(f);
                 (None, resolved)
             }
+        }
+    }
+
+    /// The warnings of an imported mesh: a scale <= 0, triangles skipped for having no
+    /// area, no triangles at all.
+    fn mesh_warnings(
+        &mut self,
+        scale: f32,
+        file_name: &str,
+        (skipped, total, empty): (usize, usize, bool),
+        path: &ScenePath,
+    ) {
+        if scale <= 0.0 {
+            let what = if scale == 0.0 {
+                "collapses the mesh to a point"
+            } else {
+                "mirrors the mesh through the origin"
+            };
+            self.findings.push(
+                        warning_at(Warning::NonpositiveScale, path.field("scale"), format!("mesh scale {} {what}", factory::num(scale)))
+                            .with_label("scale <= 0")
+                            .with_help("a scale <= 0 is legal, but usually a sign slip; use a positive scale to keep the mesh as modelled"),
+                    );
+        }
+        // At scale 0 every triangle collapses, which the scale's warning says.
+        if skipped > 0 && scale != 0.0 {
+            let n = skipped;
+            let (them, have, s) = if n == 1 {
+                ("it", "has", "")
+            } else {
+                ("they", "have", "s")
+            };
+            self.findings.push(
+                warning_at(
+                    Warning::DegenerateTriangles,
+                    path.field("file"),
+                    format!(
+                        "skipped {n} of {total} triangles in `{file_name}`: {them} {have} no area"
+                    ),
+                )
+                .with_label(format!("{n} degenerate triangle{s} skipped")),
+            );
+        }
+        if empty && skipped == 0 {
+            self.findings.push(
+                warning_at(
+                    Warning::EmptyMesh,
+                    path.field("file"),
+                    format!("mesh has no triangles: `{file_name}` has no faces (`f` lines)"),
+                )
+                .with_label("no triangles in this file"),
+            );
         }
     }
 

@@ -370,6 +370,11 @@ pub enum ObjectDef {
         /// Its shader.
         #[serde(default)]
         shader: Maybe<ShaderRef>,
+        /// Steps that place it (README, "Transforms"): `Translate` and uniform `Scale`
+        /// only, applied to the centre (and the scale to the radius) in list order.
+        /// Default: none.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        transform: Vec<TransformDef>,
     },
     /// An infinite plane through `point` with normal `normal` (any length but zero).
     Plane {
@@ -406,6 +411,10 @@ pub enum ObjectDef {
         /// Its shader.
         #[serde(default)]
         shader: Maybe<ShaderRef>,
+        /// Steps that move its corners (README, "Transforms"), applied in list order.
+        /// Default: none.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        transform: Vec<TransformDef>,
     },
     /// A triangle mesh from a Wavefront OBJ file (`v` and `f` lines), every vertex moved to
     /// `vertex * scale + offset`.
@@ -423,6 +432,12 @@ pub enum ObjectDef {
         /// The shader of every triangle.
         #[serde(default)]
         shader: Maybe<ShaderRef>,
+        /// Steps applied after `scale` and `offset`, in list order (README, "Transforms").
+        /// A mesh with a transform, or whose file is placed more than once, is an instance:
+        /// its file is read and its BVH built once, however often it is placed.
+        /// Default: none.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        transform: Vec<TransformDef>,
     },
     /// Many spheres from a text file: one per line, `x y z radius index`, where `index`
     /// (from 0) picks a shader from `shaders`. Lines starting with `#` are comments.
@@ -433,6 +448,26 @@ pub enum ObjectDef {
         /// The shaders a line's index picks from.
         shaders: Vec<ShaderRef>,
     },
+}
+
+/// One step of an object's `transform` (README, "Transforms"). Steps apply in list order,
+/// each about the scene's origin: `[Scale((2, 1, 1)), Rotate(axis: (0, 1, 0), degrees: 30),
+/// Translate((0, 0, 5))]` stretches, then turns, then moves.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub enum TransformDef {
+    /// Scale per axis: every component finite and non-zero (negative mirrors).
+    Scale(Vec3Def),
+    /// Rotation by `degrees` about `axis` through the origin, by the right-hand rule in
+    /// the scene's coordinates: 90 degrees about (0, 0, 1) turns (1, 0, 0) into (0, 1, 0).
+    Rotate {
+        /// The axis: any length but zero.
+        axis: Vec3Def,
+        /// The angle in degrees (finite; any sign and size).
+        degrees: f64,
+    },
+    /// Translation by a vector of finite components.
+    Translate(Vec3Def),
 }
 
 impl ObjectDef {

@@ -1,0 +1,328 @@
+//! Placing objects (README, "Transforms" and "Instances"): a sphere's or a triangle's
+//! `transform` applied to its centre or corners, and meshes that become instances of a
+//! mesh read once.
+//!
+//! A mesh is an instance when it has a transform other than the identity or when its file
+//! (by canonical path) is placed more than once; a lone placement without a transform is
+//! stored in world space as the original did, so the original's scenes render as before.
+//! An instance's map is composed in f64, in this order: the original's `p * scale +
+//! offset`, then the transform's steps in list order, then the move into the rendering
+//! space (`- origin`); only the composed map is rounded to f32.
+
+use super::{Builder, error_at};
+use crate::accel::instance::{Instance, MeshPrototype};
+use crate::diagnostic::Diagnostic;
+use crate::error::ErrorKind;
+use crate::factory;
+use crate::geom::transform::{Step, Transform};
+use crate::geom::{Shape, Sphere, Triangle};
+use crate::scene::format::{Maybe, ObjectDef, SceneDef, ShaderRef, TransformDef, Vec3Def};
+use crate::scene::{Object, ScenePath};
+use glam::DVec3;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// A mesh read for instances (with its skipped, total and "is empty" counts for the
+/// warnings), or why it could not be.
+type Loaded = Result<(Arc<MeshPrototype>, (usize, usize, bool)), Diagnostic>;
+
+/// How often each OBJ file is placed, and the meshes read for instances, by canonical path.
+#[derive(Debug, Default)]
+pub(super) struct Places {
+    count: HashMap<PathBuf, usize>,
+    loaded: HashMap<PathBuf, Loaded>,
+}
+
+/// The key of a file: its canonical path, or the path as joined when it cannot be had.
+fn key(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+impl Places {
+    /// Counts the placements of each mesh file of `def`.
+    pub(super) fn count(def: &SceneDef, base_dir: &Path) -> Self {
+        let mut count = HashMap::new();
+        for o in &def.objects {
+            if let ObjectDef::Mesh {
+                file: Maybe::Present(f),
+                ..
+            } = o
+            {
+                *count.entry(key(&base_dir.join(f))).or_insert(0) += 1;
+            }
+        }
+        Self {
+            count,
+            loaded: HashMap::new(),
+        }
+    }
+}
+
+fn steps(transform: &[TransformDef]) -> Vec<Step> {
+    transform
+        .iter()
+        .map(|t| match *t {
+            TransformDef::Scale(s) => Step::Scale(s.into()),
+            TransformDef::Rotate { axis, degrees } => Step::Rotate {
+                axis: axis.into(),
+                degrees,
+            },
+            TransformDef::Translate(t) => Step::Translate(t.into()),
+        })
+        .collect()
+}
+
+/// The uniform factor of a sphere's steps (translations and scales whose components have
+/// one magnitude), or the error at the first step a sphere cannot take.
+fn sphere_scale(steps: &[Step]) -> Result<f64, Diagnostic> {
+    let mut factor = 1.0;
+    for (k, step) in steps.iter().enumerate() {
+        let at = ScenePath::root().field("transform").index(k);
+        match *step {
+            Step::Translate(_) => {}
+            Step::Scale(s) => {
+                let a = s.abs();
+                if a.x != a.y || a.y != a.z {
+                    return Err(Diagnostic::error(
+                        ErrorKind::Unsupported,
+                        format!(
+                            "a sphere can only be scaled uniformly, found Scale(({}, {}, {}))",
+                            s.x, s.y, s.z
+                        ),
+                    )
+                    .at_path(&at)
+                    .with_label("components of different sizes")
+                    .with_help(
+                        "give all three components one value; ellipsoids are not supported",
+                    ));
+                }
+                factor *= a.x;
+            }
+            Step::Rotate { .. } => {
+                return Err(Diagnostic::error(
+                    ErrorKind::Unsupported,
+                    "a sphere accepts only `Translate` and uniform `Scale` steps, found `Rotate`",
+                )
+                .at_path(&at)
+                .with_label("not supported for spheres")
+                .with_help("move the sphere's centre instead; its texture keeps its orientation"));
+            }
+        }
+    }
+    Ok(factor)
+}
+
+impl Builder<'_> {
+    /// The transform of `transform`, or `None` after reporting its error within `path`.
+    fn steps_transform(&mut self, steps: &[Step], path: &ScenePath) -> Option<Transform> {
+        Transform::try_from_steps(steps)
+            .map_err(|e| self.report(e, path))
+            .ok()
+    }
+
+    /// A sphere or triangle with a `transform`: its checks as without one, then the steps,
+    /// then the shape placed (centre or corners mapped in f64, moved into the rendering
+    /// space, rounded once). `None` for anything else, which the caller builds.
+    pub(super) fn transformed(
+        &mut self,
+        o: &ObjectDef,
+        path: &ScenePath,
+    ) -> Option<(Option<Object>, Option<PathBuf>)> {
+        let origin = self.origin;
+        let built = match o {
+            ObjectDef::Sphere {
+                center,
+                radius,
+                transform,
+                ..
+            } if !transform.is_empty() => {
+                let steps = steps(transform);
+                let shape = self
+                    .untransformed(path, |at| Sphere::try_new(at(*center), *radius).map(drop))
+                    .and_then(|()| {
+                        let t = self.steps_transform(&steps, path)?;
+                        let s = sphere_scale(&steps)
+                            .map_err(|e| self.report(e, path))
+                            .ok()?;
+                        let c = (t.point(DVec3::from(*center)) - origin).as_vec3();
+                        let r = (f64::from(*radius) * s) as f32;
+                        Sphere::try_new(c, r)
+                            .map_err(|e| self.report(placed_error(e), path))
+                            .ok()
+                            .map(Shape::Sphere)
+                    });
+                Some(shape)
+            }
+            ObjectDef::Triangle {
+                a, b, c, transform, ..
+            } if !transform.is_empty() => {
+                let shape = self
+                    .untransformed(path, |at| {
+                        Triangle::try_new(at(*a), at(*b), at(*c)).map(drop)
+                    })
+                    .and_then(|()| {
+                        let t = self.steps_transform(&steps(transform), path)?;
+                        let f = |v: Vec3Def| (t.point(v.into()) - origin).as_vec3();
+                        Triangle::try_new(f(*a), f(*b), f(*c))
+                            .map_err(|e| self.report(placed_error(e), path))
+                            .ok()
+                            .map(Shape::Triangle)
+                    });
+                Some(shape)
+            }
+            _ => None,
+        }?;
+        let shader = self.object_shader(o.shader(), path, o.kind_name());
+        Some(match (built, shader) {
+            (None, _) => (None, None),
+            (Some(_), Err(f)) => {
+                self.findings.push(*f);
+                (None, None)
+            }
+            (Some(shape), Ok(shader)) => (Some(Object { shape, shader }), None),
+        })
+    }
+
+    /// Today's checks of an object, as [`Builder::object`] makes them: in the rendering
+    /// space, reported with the scene's own coordinates when those fail too.
+    fn untransformed(
+        &mut self,
+        path: &ScenePath,
+        make: impl Fn(&dyn Fn(Vec3Def) -> glam::Vec3) -> Result<(), Diagnostic>,
+    ) -> Option<()> {
+        let origin = self.origin;
+        let checked = make(&|v| (DVec3::from(v) - origin).as_vec3()).map_err(|e| {
+            if origin == DVec3::ZERO {
+                return e;
+            }
+            make(&|v| v.into()).err().unwrap_or(e)
+        });
+        checked.map_err(|e| self.report(e, path)).ok()
+    }
+
+    /// A mesh placed as an instance, or `None` when it is stored in world space as before:
+    /// a lone placement whose transform is empty or exactly the identity.
+    pub(super) fn instance(
+        &mut self,
+        file: &Maybe<String>,
+        scale: f32,
+        offset: &Maybe<Vec3Def>,
+        shader: &Maybe<ShaderRef>,
+        transform: &[TransformDef],
+        path: &ScenePath,
+    ) -> Option<(Option<Object>, Option<PathBuf>)> {
+        let joined = file.as_option().map(|f| self.base_dir.join(f));
+        let lone = joined
+            .as_deref()
+            .is_none_or(|j| self.places.count.get(&key(j)).copied().unwrap_or(0) <= 1);
+        let user = Transform::try_from_steps(&steps(transform));
+        if lone && user.as_ref().is_ok_and(Transform::is_identity) {
+            return None;
+        }
+        // The checks of a mesh without a transform come first, in their order.
+        let (shader_id, shader_problem) = self.shader_arg(shader, &path.field("shader"));
+        let args = factory::obj::ObjArgs {
+            file: joined,
+            file_as_written: file.as_option().cloned(),
+            shader: shader_id,
+            scale,
+            offset: offset.as_option().map(|o| self.at(*o)),
+        };
+        if let Err(e) = factory::obj::check_args(&args) {
+            // Reported with the scene's own offset when that fails too.
+            let world = factory::obj::ObjArgs {
+                offset: offset.as_option().map(|o| (*o).into()),
+                ..args.clone()
+            };
+            let e = factory::obj::check_args(&world).err().unwrap_or(e);
+            let f = if e.arg() == Some("shader") {
+                shader_problem
+            } else {
+                None
+            };
+            let f = f.unwrap_or_else(|| e.within(path));
+            self.findings.push(f);
+            return Some((None, None));
+        }
+        let (Some(written), Some(shader_id), Some(offset)) =
+            (file.as_option(), shader_id, offset.as_option())
+        else {
+            return Some((None, None));
+        };
+        let user = match user {
+            Ok(t) => t,
+            Err(e) => {
+                self.report(e, path);
+                return Some((None, None));
+            }
+        };
+        let Some(resolved) = self.import_path(written, path) else {
+            return Some((None, None));
+        };
+        let key = key(&resolved);
+        let loaded = self.places.loaded.entry(key).or_insert_with(|| {
+            let args = factory::obj::ObjArgs {
+                file: Some(resolved.clone()),
+                scale: 1.0,
+                offset: Some(glam::Vec3::ZERO),
+                ..args
+            };
+            factory::obj::import(&args).map(|import| {
+                let counts = (
+                    import.skipped_degenerate,
+                    import.triangles,
+                    import.mesh.is_empty(),
+                );
+                (Arc::new(MeshPrototype::new(import.mesh)), counts)
+            })
+        });
+        let (proto, counts) = match loaded {
+            Ok((p, c)) => (p.clone(), *c),
+            Err(e) => {
+                let e = e.clone().within(path);
+                self.findings.push(e);
+                return Some((None, Some(resolved)));
+            }
+        };
+        self.mesh_warnings(scale, written, counts, path);
+        // `p * scale + offset`, then the steps, then into the rendering space.
+        let legacy = Transform::translation(DVec3::from(*offset))
+            .after(&Transform::uniform_scale(f64::from(scale)));
+        let to_world = Transform::translation(-self.origin).after(&user.after(&legacy));
+        let placed = match Instance::new(proto, to_world) {
+            Some(i) => i,
+            // A scale of 0 collapses the mesh to a point (the scale's warning says so).
+            None if scale == 0.0 => return Some((None, Some(resolved))),
+            None => {
+                self.findings.push(
+                    error_at(
+                        ErrorKind::InvalidArgument,
+                        path.field("transform"),
+                        format!(
+                            "the placed mesh `{written}` reaches beyond the range of single \
+                             precision"
+                        ),
+                    )
+                    .with_label("too large once placed")
+                    .with_help("scale the mesh down"),
+                );
+                return Some((None, Some(resolved)));
+            }
+        };
+        Some((
+            Some(Object {
+                shape: Shape::Instance(Box::new(placed)),
+                shader: shader_id,
+            }),
+            Some(resolved),
+        ))
+    }
+}
+
+/// A shape's refusal once placed: about its `transform`.
+fn placed_error(mut e: Diagnostic) -> Diagnostic {
+    e.message = format!("once transformed, {}", e.message);
+    e.path = ScenePath::root().field("transform");
+    e
+}
