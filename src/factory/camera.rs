@@ -5,32 +5,11 @@ use crate::error::ErrorKind;
 use crate::geom::robust::EPS;
 use crate::render::ImageSettings;
 use crate::render::adaptive::{self, Adaptive};
-use crate::render::camera::{Camera, Handedness};
+use crate::render::camera::Camera;
 use crate::render::image::Transfer;
 use crate::render::sampler::SamplePattern;
+use crate::scene::format::CameraDef;
 use glam::{DVec3, Vec3};
-
-/// The camera's values as a scene gives them, in f64 as the scene file has them.
-#[derive(Debug, Clone, Copy)]
-pub struct CameraArgs {
-    /// Eye position.
-    pub position: DVec3,
-    /// The point looked at.
-    pub look_at: DVec3,
-    /// The up direction (any length).
-    pub up: DVec3,
-    /// Distance of the film from the eye.
-    pub distance: f32,
-    /// Film width.
-    pub width: f32,
-    /// Film height.
-    pub height: f32,
-    /// World handedness.
-    pub handedness: Handedness,
-    /// The origin of the rendering space in the scene's coordinates: the camera is built
-    /// at `position - origin` (see [`crate::render::camera::RenderingSpace`]).
-    pub origin: DVec3,
-}
 
 /// A film size: finite and positive, any scale (only its ratio to the distance matters),
 /// but a normal f32: below about 1.2e-38 f32 keeps only a few bits of it, and the field of
@@ -84,7 +63,7 @@ fn film_ratio(arg: &'static str, what: &str, x: f32, distance: f32) -> Result<()
     }
 }
 
-/// The camera, in the rendering space whose origin is `a.origin`.
+/// The camera, in the rendering space whose origin is `origin`.
 ///
 /// The checks are scale-free, in f64: a camera a millionth or a trillion units across is
 /// judged like one a unit across.
@@ -94,25 +73,30 @@ fn film_ratio(arg: &'static str, what: &str, x: f32, distance: f32) -> Result<()
 /// `look_at` equal to `position`; `up` zero or within EPS (as an angle) of parallel to
 /// the view direction; `distance`, `width`, `height` not finite or not positive; `width`
 /// or `height` in a ratio to `distance` that f32 cannot hold.
-pub fn camera(a: CameraArgs) -> Result<Camera, Diagnostic> {
-    finite_vec("position", "camera position", a.position.as_vec3())?;
-    finite_vec("look_at", "camera look_at", a.look_at.as_vec3())?;
-    finite_vec("up", "camera up", a.up.as_vec3())?;
-    let view = a.position - a.look_at;
+pub fn camera(c: &CameraDef, origin: DVec3) -> Result<Camera, Diagnostic> {
+    let (position, look_at, up) = (
+        DVec3::from(c.position),
+        DVec3::from(c.look_at),
+        DVec3::from(c.up),
+    );
+    finite_vec("position", "camera position", position.as_vec3())?;
+    finite_vec("look_at", "camera look_at", look_at.as_vec3())?;
+    finite_vec("up", "camera up", up.as_vec3())?;
+    let view = position - look_at;
     if view == DVec3::ZERO {
         return Err(Diagnostic::invalid(
             "look_at",
             format!(
                 "camera look_at must differ from its position, found {} for both",
-                vec3(a.look_at.as_vec3())
+                vec3(look_at.as_vec3())
             ),
         )
         .with_label("the camera would look nowhere"));
     }
     let dir = view.normalize();
-    let up_len = a.up.length();
+    let up_len = up.length();
     // The sine of the angle between up and the view direction.
-    let sin = (-a.up).cross(dir).length() / up_len;
+    let sin = (-up).cross(dir).length() / up_len;
     // (NaN, from a zero up, is refused too.)
     let across = up_len > 0.0 && sin > f64::from(EPS);
     if !across {
@@ -122,7 +106,7 @@ pub fn camera(a: CameraArgs) -> Result<Camera, Diagnostic> {
                 "camera up must not be zero or parallel to the view direction {}, found {}",
                 // `+ 0.0` prints -0.0 as 0.0.
                 vec3((-dir).as_vec3() + Vec3::ZERO),
-                vec3(a.up.as_vec3())
+                vec3(up.as_vec3())
             ),
         )
         .with_label("expected a direction across the view")
@@ -130,17 +114,17 @@ pub fn camera(a: CameraArgs) -> Result<Camera, Diagnostic> {
             "use an up such as (0, 1, 0) that is not along the line from position to look_at",
         ));
     }
-    let distance = positive("distance", "camera distance", a.distance)?;
-    let width = positive("width", "camera film width", a.width)?;
-    let height = positive("height", "camera film height", a.height)?;
+    let distance = positive("distance", "camera distance", c.distance)?;
+    let width = positive("width", "camera film width", c.width)?;
+    let height = positive("height", "camera film height", c.height)?;
     film_ratio("width", "camera film width", width, distance)?;
     film_ratio("height", "camera film height", height, distance)?;
     Ok(Camera::new_f64(
-        a.position - a.origin,
-        a.look_at - a.origin,
-        a.up,
+        position - origin,
+        look_at - origin,
+        up,
         [distance, width, height].map(f64::from),
-        a.handedness,
+        c.handedness,
     ))
 }
 
@@ -271,30 +255,39 @@ pub fn adaptive(samples: u32, threshold: f32, depth: u32) -> Result<Adaptive, Di
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::camera::Handedness;
+    use crate::scene::format::Vec3Def;
 
-    fn demo() -> CameraArgs {
-        CameraArgs {
-            position: DVec3::new(0.0, 4.0, -10.0),
-            look_at: DVec3::ZERO,
-            up: DVec3::new(0.0, 5.0, 0.0),
+    fn demo() -> CameraDef {
+        CameraDef {
+            position: Vec3Def(0.0, 4.0, -10.0),
+            look_at: Vec3Def(0.0, 0.0, 0.0),
+            up: Vec3Def(0.0, 5.0, 0.0),
             distance: 3.0,
             width: 4.0,
             height: 3.0,
             handedness: Handedness::Left,
-            origin: DVec3::ZERO,
         }
+    }
+
+    fn cam(c: CameraDef) -> Result<Camera, Diagnostic> {
+        camera(&c, DVec3::ZERO)
+    }
+
+    fn v(d: DVec3) -> Vec3Def {
+        Vec3Def(d.x, d.y, d.z)
     }
 
     #[test]
     fn demo_camera_is_accepted() {
-        assert!(camera(demo()).is_ok());
+        assert!(cam(demo()).is_ok());
     }
 
     #[test]
     fn degenerate_cameras_are_refused() {
         assert_eq!(
-            camera(CameraArgs {
-                look_at: DVec3::new(0.0, 4.0, -10.0),
+            cam(CameraDef {
+                look_at: Vec3Def(0.0, 4.0, -10.0),
                 ..demo()
             })
             .unwrap_err()
@@ -302,8 +295,8 @@ mod tests {
             Some("look_at")
         );
         assert_eq!(
-            camera(CameraArgs {
-                up: DVec3::new(0.0, 4.0, -10.0),
+            cam(CameraDef {
+                up: Vec3Def(0.0, 4.0, -10.0),
                 ..demo()
             })
             .unwrap_err()
@@ -311,8 +304,8 @@ mod tests {
             Some("up")
         );
         assert_eq!(
-            camera(CameraArgs {
-                up: DVec3::ZERO,
+            cam(CameraDef {
+                up: v(DVec3::ZERO),
                 ..demo()
             })
             .unwrap_err()
@@ -320,7 +313,7 @@ mod tests {
             Some("up")
         );
         assert_eq!(
-            camera(CameraArgs {
+            cam(CameraDef {
                 distance: 0.0,
                 ..demo()
             })
@@ -329,7 +322,7 @@ mod tests {
             Some("distance")
         );
         // Subnormal film sizes lose their bits: refused, not rendered with a wrong view.
-        let tiny = camera(CameraArgs {
+        let tiny = cam(CameraDef {
             distance: 2e-45,
             width: 1.6e-45,
             height: 1.2e-45,
@@ -343,7 +336,7 @@ mod tests {
             tiny.message
         );
         assert!(
-            camera(CameraArgs {
+            cam(CameraDef {
                 distance: 2e-38,
                 width: 1.6e-38,
                 height: 1.2e-38,
@@ -352,7 +345,7 @@ mod tests {
             .is_ok()
         );
         assert_eq!(
-            camera(CameraArgs {
+            cam(CameraDef {
                 width: f32::NAN,
                 ..demo()
             })
@@ -361,7 +354,7 @@ mod tests {
             Some("width")
         );
         assert_eq!(
-            camera(CameraArgs {
+            cam(CameraDef {
                 height: -3.0,
                 ..demo()
             })
@@ -370,8 +363,8 @@ mod tests {
             Some("height")
         );
         assert_eq!(
-            camera(CameraArgs {
-                position: DVec3::new(f64::INFINITY, 0.0, 0.0),
+            cam(CameraDef {
+                position: Vec3Def(f64::INFINITY, 0.0, 0.0),
                 ..demo()
             })
             .unwrap_err()
@@ -387,24 +380,24 @@ mod tests {
     #[test]
     fn camera_checks_are_scale_free() {
         for s in [1e-9, 1e-6, 1.0, 1e18, 1e30] {
-            let a = CameraArgs {
-                position: demo().position * s,
-                look_at: demo().look_at * s,
-                up: demo().up * s,
+            let a = CameraDef {
+                position: v(DVec3::from(demo().position) * s),
+                look_at: v(DVec3::from(demo().look_at) * s),
+                up: v(DVec3::from(demo().up) * s),
                 distance: (3.0 * s) as f32,
                 width: (4.0 * s) as f32,
                 height: (3.0 * s) as f32,
                 ..demo()
             };
-            let c = camera(a).unwrap_or_else(|e| panic!("scale {s}: {}", e.message));
-            let reference = camera(demo()).unwrap();
+            let c = cam(a).unwrap_or_else(|e| panic!("scale {s}: {}", e.message));
+            let reference = cam(demo()).unwrap();
             let (r, d) = (c.ray(0.25, 0.75).dir, reference.ray(0.25, 0.75).dir);
             assert!(r.abs_diff_eq(d, 1e-6), "scale {s}: {r} vs {d}");
         }
-        let e = camera(CameraArgs {
-            position: DVec3::new(0.0, 3e30, -8e30),
-            look_at: DVec3::new(0.0, 1e30, 0.0),
-            up: DVec3::new(0.0, 2e30, -8e30),
+        let e = cam(CameraDef {
+            position: Vec3Def(0.0, 3e30, -8e30),
+            look_at: Vec3Def(0.0, 1e30, 0.0),
+            up: Vec3Def(0.0, 2e30, -8e30),
             ..demo()
         })
         .unwrap_err();
@@ -417,8 +410,8 @@ mod tests {
         );
         // Positions 1e-6 apart are different positions.
         assert!(
-            camera(CameraArgs {
-                look_at: demo().position + DVec3::new(0.0, 0.0, 8e-6),
+            cam(CameraDef {
+                look_at: v(DVec3::from(demo().position) + DVec3::new(0.0, 0.0, 8e-6)),
                 ..demo()
             })
             .is_ok()

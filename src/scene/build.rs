@@ -326,17 +326,7 @@ impl Builder<'_> {
     }
 
     fn camera(&mut self, c: &CameraDef, path: &ScenePath) -> Option<Camera> {
-        let args = factory::camera::CameraArgs {
-            position: c.position.into(),
-            look_at: c.look_at.into(),
-            up: c.up.into(),
-            origin: self.origin,
-            distance: c.distance,
-            width: c.width,
-            height: c.height,
-            handedness: c.handedness,
-        };
-        factory::camera::camera(args)
+        factory::camera::camera(c, self.origin)
             .map_err(|e| self.report(e, path))
             .ok()
     }
