@@ -2123,3 +2123,101 @@ Scene(
         }
     }
 }
+
+/// Why this module exists, measured on the `ron` this crate builds with (0.12.3): each test
+/// pins one thing `ron` cannot do that the scene diagnostics need. If a `ron` upgrade makes
+/// one of them fail, the part of the outline it justifies may be able to go (issue 11).
+#[cfg(test)]
+mod what_ron_cannot_do {
+    use ron::value::RawValue;
+    use serde::{Deserialize, de};
+
+    /// A validating newtype, the way issue 11 proposed checking values in serde.
+    #[derive(Debug)]
+    struct Positive;
+    impl<'de> Deserialize<'de> for Positive {
+        fn deserialize<D: de::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+            let v = f32::deserialize(d)?;
+            if v > 0.0 {
+                Ok(Positive)
+            } else {
+                Err(de::Error::custom(format!("must be > 0, found {v}")))
+            }
+        }
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    enum Shader {
+        Checkerboard {
+            #[serde(default)]
+            even: Option<String>,
+            #[serde(default)]
+            odd: Option<String>,
+            scale: Positive,
+        },
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[allow(dead_code)]
+    struct Items<'a> {
+        #[serde(borrow)]
+        objects: Vec<&'a RawValue>,
+    }
+
+    /// contracts.md: a checkerboard missing a shader reports the missing shader, even with
+    /// a zero or NaN scale. A newtype checked during deserialisation fails first, at the
+    /// scale: the spec's order needs the checks after deserialisation, and so the
+    /// positions of values that were deserialised (which `ron` does not keep).
+    #[test]
+    fn a_validating_newtype_breaks_the_spec_error_order() {
+        for src in [
+            "Checkerboard(scale: NaN)",
+            "Checkerboard(even: Some(\"w\"), scale: 0)",
+        ] {
+            let e = ron::from_str::<Shader>(src).unwrap_err();
+            assert!(e.code.to_string().contains("must be > 0"), "{src}: {e}");
+        }
+    }
+
+    /// `RawValue` cuts a list into items with byte offsets, and a newtype's error inside
+    /// one item has an exact span: this much `ron` can do.
+    #[test]
+    fn raw_values_give_items_and_offsets() {
+        let src = "(objects: [Checkerboard(even: Some(\"w\"), odd: Some(\"b\"), scale: 0), \
+                   Checkerboard(even: Some(\"w\"), odd: Some(\"b\"), scale: 1)])";
+        let items = ron::from_str::<Items>(src).unwrap();
+        let offsets: Vec<usize> = items
+            .objects
+            .iter()
+            .map(|r| r.get_ron().as_ptr() as usize - src.as_ptr() as usize)
+            .collect();
+        let second = src.rfind("Checkerboard").unwrap();
+        assert_eq!(offsets, [11, second]);
+        let e = items.objects[0].into_rust::<Shader>().unwrap_err();
+        // Columns are 1-based, within the item's own text.
+        let zero = items.objects[0].get_ron().find("0)").unwrap() + 1;
+        assert_eq!((e.span.start.col, e.span.end.col), (zero, zero + 1));
+        assert!(items.objects[1].into_rust::<Shader>().is_ok());
+    }
+
+    /// One syntax error anywhere loses every item: no item is recovered, so errors in the
+    /// items before it cannot be reported from `ron` alone.
+    #[test]
+    fn a_syntax_error_loses_every_item() {
+        let src = "(objects: [Checkerboard(scale: 0), Checkerboard(scale 1)])";
+        assert!(ron::from_str::<Items>(src).is_err());
+    }
+
+    /// An unclosed `(` is reported where `ron` gave up (at the end of the file), with no
+    /// record of where the bracket was opened: the outline's bracket stack is what lets
+    /// the diagnostic say "this `(` is not closed" at its line.
+    #[test]
+    fn an_unclosed_bracket_is_reported_at_the_end() {
+        let src = "(objects: [Checkerboard(scale: 1), Checkerboard(scale: 2)\n\n\n";
+        let e = ron::from_str::<Items>(src).unwrap_err();
+        assert_eq!(e.span.end.line, 4, "{e}");
+        assert!(!e.to_string().contains("1:11"), "{e}");
+    }
+}
