@@ -274,6 +274,7 @@ fn brute_force<K: Kernel>(objects: &[Object], ray: &Ray, t_min: f32) -> Option<f
                     consider(K::triangle(t.a, t.b, t.c, ray, t_min, f32::INFINITY).map(|h| h.t));
                 }
             }
+            Shape::Instance(_) => unreachable!("these scenes have no instances"),
         }
     }
     best

@@ -438,3 +438,177 @@ impl InstanceLayer {
             })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::Accel;
+    use crate::factory::obj;
+    use crate::geom::numerics::Robust;
+    use crate::geom::robust::offset_ray_origin;
+    use crate::geom::transform::Step;
+    use crate::rng::Rng;
+    use crate::shade::ShaderId;
+    use std::path::Path;
+
+    fn bunny() -> Mesh {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bunny.obj");
+        let bytes = std::fs::read(&path).unwrap();
+        obj::parse(&path, &bytes, ShaderId(0), 1.0, Vec3::ZERO)
+            .unwrap()
+            .mesh
+    }
+
+    /// Far from the origin, stretched, turned and mirrored: the hard placements.
+    fn placements() -> Vec<Transform> {
+        let steps = [
+            vec![Step::Scale(DVec3::splat(25.0))],
+            vec![
+                Step::Scale(DVec3::new(30.0, 10.0, 20.0)),
+                Step::Rotate {
+                    axis: DVec3::new(1.0, 2.0, 3.0),
+                    degrees: 37.0,
+                },
+                Step::Translate(DVec3::new(1e4, -3e3, 2e4)),
+            ],
+            vec![
+                Step::Scale(DVec3::new(-25.0, 25.0, 25.0)),
+                Step::Rotate {
+                    axis: DVec3::Y,
+                    degrees: 200.0,
+                },
+            ],
+        ];
+        steps
+            .iter()
+            .map(|s| Transform::try_from_steps(s).unwrap())
+            .collect()
+    }
+
+    fn one_instance(t: Transform) -> Vec<Object> {
+        let proto = Arc::new(MeshPrototype::new(bunny()));
+        vec![Object {
+            shape: Shape::Instance(Box::new(Instance::new(proto, t).unwrap())),
+            shader: ShaderId(0),
+        }]
+    }
+
+    /// The bunny placed by `t` with its corners mapped in f64, as a flat mesh would be.
+    fn copied(objects: &[Object]) -> Vec<Triangle> {
+        let Shape::Instance(i) = &objects[0].shape else {
+            unreachable!()
+        };
+        (0..i.prototype.mesh.len()).map(|k| i.world_triangle(k)).collect()
+    }
+
+    #[test]
+    fn hits_agree_with_the_mesh_copied_into_world_space() {
+        let mut rng = Rng::seeded(7);
+        for t in placements() {
+            let mut objects = one_instance(t);
+            let accel = Accel::build(&mut objects, SplitMethod::Sah);
+            let flat = copied(&objects);
+            let b = objects[0].shape.bounds();
+            let mut scratch = super::super::Scratch::default();
+            let (mut hits, mut misses, mut disagree) = (0, 0, 0);
+            for _ in 0..3000 {
+                let target = b.min
+                    + (b.max - b.min) * Vec3::new(rng.f32(), rng.f32(), rng.f32());
+                let origin = b.centroid()
+                    + Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize()
+                        * (b.max - b.min).length()
+                        * 2.0;
+                let ray = Ray::new(origin, (target - origin).normalize());
+                let got = accel.intersect::<Robust>(&objects, &ray, 0.0, f32::INFINITY, &mut scratch);
+                let want = flat
+                    .iter()
+                    .filter_map(|t| t.intersect(&ray, 0.0, f32::INFINITY))
+                    .map(|h| h.t)
+                    .fold(f32::INFINITY, f32::min);
+                match got {
+                    Some(h) => {
+                        hits += 1;
+                        // The same surface, up to the rounding of the two placements.
+                        let scale = origin.abs().max_element() + b.max.abs().max_element();
+                        // Rays through a silhouette may hit one rounding and miss the other.
+                        if want.is_finite() {
+                            assert!(
+                                (h.t - want).abs() <= 1e-4 * scale.max(1.0),
+                                "instance {} vs copy {want}",
+                                h.t
+                            );
+                        } else {
+                            disagree += 1;
+                        }
+                        let s = objects[0].shape.surface(&h, &ray, false);
+                        let p = ray.at(h.t);
+                        assert!(
+                            ((s.point - p).abs()).cmple(s.point_error * 4.0 + Vec3::splat(scale * 1e-5)).all(),
+                            "hit point {} far from the ray's {p}",
+                            s.point
+                        );
+                        // The normal of the corners placed in f64 (the f32 copy's corners
+                        // are rounded 1e-3 apart at 1e4 from the origin).
+                        let Shape::Instance(inst) = &objects[0].shape else {
+                            unreachable!()
+                        };
+                        let o = &inst.prototype.mesh.triangles[h.triangle as usize];
+                        let [a, b, c] = [o.a, o.b, o.c].map(|p| inst.transform.point(p.as_dvec3()));
+                        let want_n = (c - a).cross(b - a).normalize().as_vec3();
+                        assert!(s.normal.dot(want_n) > 0.9999, "{} vs {want_n}", s.normal);
+                        // A shadow ray leaving the surface does not hit its own triangle.
+                        let w = if rng.f32() < 0.5 { s.normal } else { -s.normal };
+                        let dir = (w + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 0.5).normalize();
+                        let o = offset_ray_origin(s.point, s.point_error, s.normal, dir);
+                        let again = accel.intersect::<Robust>(
+                            &objects,
+                            &Ray::new(o, dir),
+                            f32::MIN_POSITIVE,
+                            f32::INFINITY,
+                            &mut scratch,
+                        );
+                        if let Some(a) = again {
+                            assert!(
+                                a.triangle != h.triangle || a.t > 1e-3 * scale,
+                                "the shadow ray re-hit its triangle at {}",
+                                a.t
+                            );
+                        }
+                    }
+                    None => {
+                        misses += 1;
+                        disagree += usize::from(want.is_finite());
+                    }
+                }
+            }
+            assert!(hits > 300 && misses > 300, "{hits} hits, {misses} misses");
+            assert!(disagree * 100 < hits, "{disagree} of {hits} rays disagree");
+        }
+    }
+
+    #[test]
+    fn the_prototype_is_built_once_for_all_its_placements() {
+        let proto = Arc::new(MeshPrototype::new(bunny()));
+        let mut objects: Vec<Object> = placements()
+            .into_iter()
+            .map(|t| Object {
+                shape: Shape::Instance(Box::new(Instance::new(proto.clone(), t).unwrap())),
+                shader: ShaderId(0),
+            })
+            .collect();
+        drop(proto);
+        let accel = Accel::build(&mut objects, SplitMethod::Sah);
+        let s = accel.stats().instances;
+        assert_eq!((s.instances, s.unique_meshes, s.meshes.len()), (3, 1, 1));
+        let first = match &objects[0].shape {
+            Shape::Instance(i) => i.prototype.clone(),
+            _ => unreachable!(),
+        };
+        for o in &objects {
+            let Shape::Instance(i) = &o.shape else { unreachable!() };
+            assert!(Arc::ptr_eq(&i.prototype, &first));
+        }
+        // The scene's handles plus this one: no copy was made.
+        assert_eq!(Arc::strong_count(&first), 4);
+    }
+}

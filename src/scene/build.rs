@@ -976,6 +976,7 @@ mod tests {
             center: Vec3Def(0.0, 0.0, 0.0),
             radius: 1.0,
             shader: Maybe::Present(ShaderRef::Name(shader.into())),
+            transform: Vec::new(),
         }
     }
 
@@ -1060,6 +1061,7 @@ mod tests {
             center: Vec3Def(0.0, 0.0, 0.0),
             radius: -1.0,
             shader: Maybe::Present(ShaderRef::Name("broken".into())),
+            transform: Vec::new(),
         }];
         let built = build_with_gaps(
             &scene(shaders, objects),
