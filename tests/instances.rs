@@ -47,7 +47,10 @@ fn bunny_grid(n: usize, width: u32, height: u32, file_of: &dyn Fn(usize) -> Stri
         ("green", "(0, 0.8, 0.2)"),
         ("orange", "(1, 0.5, 0)"),
         ("blue", "(0.2, 0.4, 1)"),
-    ] {
+    ]
+    .into_iter()
+    .take(n)
+    {
         writeln!(
             s,
             "        \"{name}\": Phong(inner: SingleColor({rgb}), ambient: (0.05, 0.05, 0.05),\n                 diffuse: 1.0, specular: 0.5, shininess: 50),"
