@@ -169,8 +169,11 @@ fn an_instanced_scene_renders_as_the_same_scene_with_the_meshes_copied() {
 
 /// The vertices of `models/bunny.obj`, as tobj reads them, in f64.
 fn bunny_vertices() -> Vec<DVec3> {
-    let (models, _) = tobj::load_obj(root().join("models/bunny.obj"), &tobj::LoadOptions::default())
-        .unwrap();
+    let (models, _) = tobj::load_obj(
+        root().join("models/bunny.obj"),
+        &tobj::LoadOptions::default(),
+    )
+    .unwrap();
     models
         .iter()
         .flat_map(|m| {
@@ -219,10 +222,7 @@ fn a_rotated_meshs_box_is_the_box_of_its_vertices_rotated_in_f64() {
     }
     let b = inst.bounds();
     let size = (hi - lo).max_element();
-    for (got, want, low) in [
-        (b.min.as_dvec3(), lo, true),
-        (b.max.as_dvec3(), hi, false),
-    ] {
+    for (got, want, low) in [(b.min.as_dvec3(), lo, true), (b.max.as_dvec3(), hi, false)] {
         // Never inside the true box, and at most 1e-5 of its size beyond it.
         let out = if low { want - got } else { got - want };
         assert!(out.min_element() >= 0.0, "{got} vs {want}");
@@ -241,7 +241,10 @@ fn a_rotated_triangles_corners_are_its_corners_rotated_in_f64() {
     let Shape::Triangle(t) = &scene.objects[0].shape else {
         panic!("a triangle");
     };
-    let q = DQuat::from_axis_angle(DVec3::new(0.3, -1.0, 2.0).normalize(), 123.4f64.to_radians());
+    let q = DQuat::from_axis_angle(
+        DVec3::new(0.3, -1.0, 2.0).normalize(),
+        123.4f64.to_radians(),
+    );
     let place = |v: DVec3| {
         ((q * v) * DVec3::new(2.0, 2.0, 3.0) + DVec3::new(1e4, 0.0, 0.1) - EYE).as_vec3()
     };
@@ -295,9 +298,50 @@ fn a_lone_mesh_without_a_transform_stays_in_world_space_and_a_shared_one_is_an_i
         "two",
     );
     let scene = load(&two);
-    let (Shape::Instance(a), Shape::Instance(b)) = (&scene.objects[0].shape, &scene.objects[1].shape)
+    let (Shape::Instance(a), Shape::Instance(b)) =
+        (&scene.objects[0].shape, &scene.objects[1].shape)
     else {
         panic!("two placements of one file are instances");
     };
     assert!(std::sync::Arc::ptr_eq(&a.prototype, &b.prototype));
+}
+
+#[test]
+fn validate_and_stats_count_instances_and_unique_meshes() {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_ronray"))
+            .args(args)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}: {out:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let v = run(&["validate", "scenes/meshes/instances.ron"]);
+    assert!(v.contains("16 instances of 1 mesh (4968 triangles)"), "{v}");
+    let out = common::scratch("instances", "stats").join("i.png");
+    let s = run(&[
+        "render",
+        "scenes/meshes/instances.ron",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats",
+    ]);
+    assert!(
+        s.contains("instances: 16 placements of 1 unique mesh"),
+        "{s}"
+    );
+}
+
+#[test]
+fn a_placement_at_scale_zero_is_left_out_with_the_scales_warning() {
+    let path = scene_with(
+        "Mesh(file: \"bunny.obj\", offset: (0, 0, 0), shader: \"w\"), Mesh(file: \"bunny.obj\", \
+         scale: 0, offset: (0, 0, 0), shader: \"w\")",
+        "scale-zero",
+    );
+    let loaded = ronray::scene::load(&path).unwrap();
+    assert_eq!(loaded.scene.objects.len(), 1);
+    let codes: Vec<&str> = loaded.warnings.iter().map(|w| w.code.as_str()).collect();
+    assert_eq!(codes, ["nonpositive_scale"]);
 }

@@ -28,6 +28,8 @@ use std::sync::Arc;
 pub struct MeshPrototype {
     /// The triangles in object space, in BVH leaf order once built.
     pub mesh: Mesh,
+    /// The distinct corners, which each placement maps to find its box.
+    corners: Vec<Vec3>,
     bvh: Bvh4,
     built: Option<(SplitMethod, BvhStats)>,
 }
@@ -42,8 +44,16 @@ impl MeshPrototype {
     /// A prototype of `mesh`; its BVH is built with the scene's (`Accel::build`).
     #[must_use]
     pub fn new(mesh: Mesh) -> Self {
+        let mut corners: Vec<Vec3> = mesh
+            .triangles
+            .iter()
+            .flat_map(|t| [t.a, t.b, t.c])
+            .collect();
+        corners.sort_unstable_by_key(|&p| crate::geom::canonical_vec(p));
+        corners.dedup_by_key(|p| crate::geom::canonical_vec(*p));
         Self {
             mesh,
+            corners,
             bvh: Bvh4::default(),
             built: None,
         }
@@ -146,12 +156,10 @@ impl Instance {
         // The box of the placed vertices, in f64, widened by the rounding of the f32 map.
         let mut lo = DVec3::INFINITY;
         let mut hi = DVec3::NEG_INFINITY;
-        for t in &prototype.mesh.triangles {
-            for p in [t.a, t.b, t.c] {
-                let q = transform.point(p.as_dvec3());
-                lo = lo.min(q);
-                hi = hi.max(q);
-            }
+        for p in &prototype.corners {
+            let q = transform.point(p.as_dvec3());
+            lo = lo.min(q);
+            hi = hi.max(q);
         }
         if prototype.mesh.is_empty() {
             return Some(Self {
@@ -498,7 +506,9 @@ mod tests {
         let Shape::Instance(i) = &objects[0].shape else {
             unreachable!()
         };
-        (0..i.prototype.mesh.len()).map(|k| i.world_triangle(k)).collect()
+        (0..i.prototype.mesh.len())
+            .map(|k| i.world_triangle(k))
+            .collect()
     }
 
     #[test]
@@ -512,14 +522,14 @@ mod tests {
             let mut scratch = super::super::Scratch::default();
             let (mut hits, mut misses, mut disagree) = (0, 0, 0);
             for _ in 0..3000 {
-                let target = b.min
-                    + (b.max - b.min) * Vec3::new(rng.f32(), rng.f32(), rng.f32());
+                let target = b.min + (b.max - b.min) * Vec3::new(rng.f32(), rng.f32(), rng.f32());
                 let origin = b.centroid()
                     + Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize()
                         * (b.max - b.min).length()
                         * 2.0;
                 let ray = Ray::new(origin, (target - origin).normalize());
-                let got = accel.intersect::<Robust>(&objects, &ray, 0.0, f32::INFINITY, &mut scratch);
+                let got =
+                    accel.intersect::<Robust>(&objects, &ray, 0.0, f32::INFINITY, &mut scratch);
                 let want = flat
                     .iter()
                     .filter_map(|t| t.intersect(&ray, 0.0, f32::INFINITY))
@@ -543,7 +553,9 @@ mod tests {
                         let s = objects[0].shape.surface(&h, &ray, false);
                         let p = ray.at(h.t);
                         assert!(
-                            ((s.point - p).abs()).cmple(s.point_error * 4.0 + Vec3::splat(scale * 1e-5)).all(),
+                            ((s.point - p).abs())
+                                .cmple(s.point_error * 4.0 + Vec3::splat(scale * 1e-5))
+                                .all(),
                             "hit point {} far from the ray's {p}",
                             s.point
                         );
@@ -558,7 +570,8 @@ mod tests {
                         assert!(s.normal.dot(want_n) > 0.9999, "{} vs {want_n}", s.normal);
                         // A shadow ray leaving the surface does not hit its own triangle.
                         let w = if rng.f32() < 0.5 { s.normal } else { -s.normal };
-                        let dir = (w + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 0.5).normalize();
+                        let dir =
+                            (w + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 0.5).normalize();
                         let o = offset_ray_origin(s.point, s.point_error, s.normal, dir);
                         let again = accel.intersect::<Robust>(
                             &objects,
@@ -605,7 +618,9 @@ mod tests {
             _ => unreachable!(),
         };
         for o in &objects {
-            let Shape::Instance(i) = &o.shape else { unreachable!() };
+            let Shape::Instance(i) = &o.shape else {
+                unreachable!()
+            };
             assert!(Arc::ptr_eq(&i.prototype, &first));
         }
         // The scene's handles plus this one: no copy was made.
