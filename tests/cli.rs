@@ -539,7 +539,30 @@ fn bench_exit_codes() {
         "--no-rays",
     ]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
-    assert!(String::from_utf8_lossy(&o.stderr).contains("missing.ron"));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("missing.ron"), "{stderr}");
+    // One `error:` of bench's own; the child's report is quoted, indented.
+    assert_eq!(
+        stderr.lines().filter(|l| l.contains("error:")).count(),
+        1,
+        "{stderr}"
+    );
+    // A failed scene does not stop the others: the good one is still timed.
+    let o = ronray(&[
+        "bench",
+        missing.to_str().unwrap(),
+        scene,
+        "--runs",
+        "1",
+        "--no-rays",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("tiny"), "{o:?}");
+    // `--runs 0` would time nothing: a usage error.
+    assert_eq!(
+        ronray(&["bench", scene, "--runs", "0"]).status.code(),
+        Some(2)
+    );
     // A usage error: 2.
     assert_eq!(
         ronray(&["bench", "--rays-only", "--no-rays"]).status.code(),

@@ -50,7 +50,8 @@ pub enum Command {
     /// Each scene is rendered by a child `ronray render` process (whole-process wall time,
     /// per-phase times, rays, peak memory; the median of --runs). Then one thread casts
     /// every camera ray of the bunny scene, and as many random rays, and reports rays per
-    /// second. The benchmark scenes' big models come from `bench/setup.sh`.
+    /// second. The benchmark scenes' big models come from `bench/setup.sh`. A scene that
+    /// fails is reported and the others are still timed; the exit code is then 2.
     Bench(BenchArgs),
     /// Compare two images: print how they differ, and check limits.
     ///
@@ -236,8 +237,9 @@ pub struct BenchArgs {
     /// Render threads (default: every core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
-    /// Runs per scene; the median is shown.
-    #[arg(long, default_value_t = 3, value_name = "N")]
+    /// Runs per scene (1 to 1000); the median is shown.
+    #[arg(long, default_value_t = 3, value_name = "N",
+          value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub runs: usize,
     /// How the renders build their BVHs (`ronray render --bvh`).
     #[arg(long, value_enum, default_value_t = SplitMethod::Sah, value_name = "BUILDER")]

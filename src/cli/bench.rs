@@ -212,12 +212,19 @@ fn time_scene(
             .map_err(|e| format!("cannot run {}: {e}", exe.display()))?;
         let wall = start.elapsed().as_secs_f64();
         if !o.status.success() {
+            // The child's own report, indented, so that it reads as quoted and not as a
+            // second error of this process.
+            let quoted: String = String::from_utf8_lossy(&o.stderr)
+                .trim_end()
+                .lines()
+                .map(|l| format!("    {l}\n"))
+                .collect();
             return Err(format!(
-                "rendering {} failed:\n{}{}",
+                "rendering {} failed ({}); `ronray render` said:\n{quoted}{}",
                 scene.display(),
-                String::from_utf8_lossy(&o.stderr),
+                o.status,
                 if scene.starts_with("scenes/bench") {
-                    "(the generated models come from bench/setup.sh)"
+                    "(the generated models come from bench/setup.sh)\n"
                 } else {
                     ""
                 }

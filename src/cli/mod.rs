@@ -57,7 +57,24 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    if let Err(message) = check_thread_variable(std::env::var_os("RAYON_NUM_THREADS")) {
+        report::eprint_error(&message);
+        return ExitCode::from(2);
+    }
     run(args).into()
+}
+
+/// Rayon ignores a `RAYON_NUM_THREADS` it cannot read and uses every core without a word;
+/// a user who set it meant something, so a value that is not a whole number is refused.
+fn check_thread_variable(value: Option<std::ffi::OsString>) -> Result<(), String> {
+    let Some(value) = value else { return Ok(()) };
+    match value.to_str().map(|v| v.trim().parse::<usize>()) {
+        Some(Ok(_)) => Ok(()),
+        _ => Err(format!(
+            "RAYON_NUM_THREADS must be a whole number of threads (0 for every core), found `{}`",
+            value.to_string_lossy()
+        )),
+    }
 }
 
 /// Runs a parsed command.
@@ -72,5 +89,22 @@ pub fn run(args: Args) -> Outcome {
         Command::Watch(a) => watch::run(&a),
         Command::Cost(a) => cost::run(&a),
         Command::Assemble(a) => assemble::run(&a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_thread_variable;
+
+    #[test]
+    fn thread_variable_must_be_a_number() {
+        assert!(check_thread_variable(None).is_ok());
+        for ok in ["0", "1", "16", " 2 "] {
+            assert!(check_thread_variable(Some(ok.into())).is_ok(), "{ok}");
+        }
+        for bad in ["abc", "-1", "1.5", ""] {
+            let e = check_thread_variable(Some(bad.into())).unwrap_err();
+            assert!(e.contains(&format!("found `{bad}`")), "{e}");
+        }
     }
 }
