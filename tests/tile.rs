@@ -262,6 +262,35 @@ fn assemble_refuses_foreign_missing_duplicate_and_stale_parts() {
     assert!(!out.exists());
 }
 
+/// A whole render over an old part removes the part's sidecar (it described a picture
+/// that is gone), but not a `.json` of someone else's; a part whose sidecar cannot be
+/// written is removed with it, so a failed task leaves nothing behind.
+#[test]
+fn sidecars_never_outlive_or_go_missing_from_their_part() {
+    let dir = common::scratch("tile", "sidecar-life");
+    let scene = write_scene(&dir, 31, 17);
+    let out = dir.join("x.png");
+    let side = dir.join("x.png.json");
+    ok(&render(&scene, &out, &["--tile", "0/2"]));
+    assert!(side.exists());
+    ok(&render(&scene, &out, &[]));
+    assert!(
+        out.exists() && !side.exists(),
+        "the old part's sidecar stayed"
+    );
+    std::fs::write(&side, "{\"mine\": true}\n").unwrap();
+    ok(&render(&scene, &out, &[]));
+    assert!(side.exists(), "a .json ronray did not write was removed");
+    std::fs::remove_file(&side).unwrap();
+
+    let part = dir.join("y.png");
+    std::fs::create_dir_all(dir.join("y.png.json")).unwrap();
+    let o = render(&scene, &part, &["--tile", "1/2"]);
+    assert!(!o.status.success(), "{o:?}");
+    assert!(stderr(&o).contains("y.png.json"), "{}", stderr(&o));
+    assert!(!part.exists(), "a part without its sidecar was left");
+}
+
 #[test]
 fn tiles_and_regions_must_fit_the_image() {
     let dir = common::scratch("tile", "fit");

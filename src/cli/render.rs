@@ -209,7 +209,8 @@ pub fn run(args: &RenderArgs) -> Outcome {
     let t = Instant::now();
     let written = match sidecar {
         Some(sidecar) => write_part(&rendered.image, &output, sidecar),
-        None => write_picture(rendered.picture(), &output),
+        None => write_picture(rendered.picture(), &output)
+            .inspect(|()| crate::render::tile::remove_stale_sidecar(&output)),
     };
     if let Err(e) = written {
         eprint_error(&e.to_string());

@@ -197,7 +197,25 @@ pub fn write_part(image: &RgbImage, path: &Path, mut sidecar: Sidecar) -> Result
     write_atomically(path, &png)?;
     let mut json = serde_json::to_string_pretty(&sidecar).expect("sidecars serialise");
     json.push('\n');
-    write_atomically(&sidecar_path(path), json.as_bytes())
+    write_atomically(&sidecar_path(path), json.as_bytes()).inspect_err(|_| {
+        // A part without its sidecar cannot be assembled and would only puzzle: the
+        // image goes too, so a failed task leaves nothing behind.
+        let _ = std::fs::remove_file(path);
+    })
+}
+
+/// Removes the sidecar next to `png` if there is one that this ronray wrote: after a
+/// whole image is written at `png`, an old part's sidecar there would describe a picture
+/// that is gone. A `.json` file that is not a ronray sidecar is left alone.
+pub fn remove_stale_sidecar(png: &Path) {
+    let side = sidecar_path(png);
+    let ours = std::fs::read_to_string(&side)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v["format"] == FORMAT);
+    if ours {
+        let _ = std::fs::remove_file(side);
+    }
 }
 
 /// Why parts could not be put together.
