@@ -291,6 +291,45 @@ fn a_scene_broken_from_the_start_renders_once_fixed() {
     assert!(!w.log().contains("preview"), "{}", w.log());
 }
 
+/// `watch` takes `render`'s --allow-dir, --bvh, --numerics and --space: a mesh outside
+/// the allowed folder is refused at its line (and nothing is drawn), the other settings
+/// render the same picture.
+#[test]
+fn watch_takes_the_render_settings() {
+    let dir = common::scratch("watch", "settings");
+    std::fs::create_dir_all(dir.join("jail")).unwrap();
+    std::fs::write(dir.join("scene.ron"), scene("(1, 0, 0)")).unwrap();
+    std::fs::write(dir.join("tri.obj"), TRIANGLE).unwrap();
+    let mut w = Watcher::start(&dir, &["scene.ron", "--no-preview", "--allow-dir", "jail"]);
+    w.wait_for("the refusal", |log| {
+        log.contains("keeps the last good image")
+    });
+    assert!(w.log().contains("tri.obj"), "{}", w.log());
+    assert!(!dir.join("scene.png").exists());
+    assert_eq!(w.interrupt(), Some(130));
+    let mut w = Watcher::start(
+        &dir,
+        &[
+            "scene.ron",
+            "--no-preview",
+            "--allow-dir",
+            ".",
+            "--bvh",
+            "spec",
+            "--numerics",
+            "naive",
+            "--space",
+            "world",
+        ],
+    );
+    let out = dir.join("scene.png");
+    w.wait_for("the image", |_| {
+        pixel(&out, 100, 75) == Some([255, 255, 255])
+    });
+    assert_eq!(pixel(&out, 0, 0), Some([255, 0, 0]));
+    assert_eq!(w.interrupt(), Some(130));
+}
+
 #[test]
 fn outputs_and_addresses_are_checked_before_watching() {
     let dir = common::scratch("watch", "refused");
@@ -299,6 +338,11 @@ fn outputs_and_addresses_are_checked_before_watching() {
         (vec!["scene.ron", "-o", "no/x.png"], "does not exist"),
         (vec!["scene.ron", "-o", "x.gif"], "unknown image format"),
         (vec!["missing.ron"], "scene file not found"),
+        (
+            vec!["scene.ron", "--allow-dir", "no-such-dir"],
+            "no-such-dir",
+        ),
+        (vec!["scene.ron", "--bvh", "median"], "median"),
         (vec!["scene.ron", "--serve", "0.0.0.0:0"], "--allow-remote"),
         (
             vec!["scene.ron", "--serve", "not an address"],

@@ -194,7 +194,7 @@ pub struct AssembleArgs {
     pub parts: Vec<PathBuf>,
 }
 
-fn parse_numerics(s: &str) -> Result<crate::geom::numerics::Numerics, String> {
+pub(crate) fn parse_numerics(s: &str) -> Result<crate::geom::numerics::Numerics, String> {
     use crate::geom::numerics::Numerics;
     Numerics::from_name(s).ok_or_else(|| {
         let names: Vec<&str> = Numerics::SUPPORTED.iter().map(|(n, _)| *n).collect();

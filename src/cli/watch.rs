@@ -11,9 +11,11 @@ use super::render::{check_outputs, summary_line};
 use super::report::{eprint_diagnostics, eprint_error};
 use super::serve::{LiveServer, LiveState, Shared, parse_address};
 use crate::accel::{Accel, SplitMethod};
+use crate::render::camera::RenderingSpace;
 use crate::render::output::{OutputFormat, Picture, default_output, encode};
 use crate::render::{ImageSettings, RenderOptions, Rendered, RgbImage, render};
-use crate::scene::{Diagnostic, load};
+use crate::scene::load::load_in_with;
+use crate::scene::{Diagnostic, ReadPolicy};
 use notify_debouncer_mini::notify::{self, EventKindMask, RecommendedWatcher, RecursiveMode};
 use notify_debouncer_mini::{Config, DebounceEventResult, DebouncedEventBatch, new_debouncer_opt};
 use std::collections::{BTreeMap, BTreeSet};
@@ -54,6 +56,20 @@ pub struct WatchArgs {
     /// How diagnostics are coloured.
     #[arg(long, value_enum, default_value_t = When::Auto, value_name = "WHEN")]
     pub color: When,
+    /// How the BVHs are built: `sah` (the default) or `spec`, as for `render`.
+    #[arg(long, value_enum, default_value_t = SplitMethod::Sah, value_name = "BUILDER")]
+    pub bvh: SplitMethod,
+    /// Numerical methods (`robust`, the default, `naive`, ...), as for `render`.
+    #[arg(long, default_value = "robust", value_name = "METHODS",
+          value_parser = super::args::parse_numerics)]
+    pub numerics: crate::geom::numerics::Numerics,
+    /// Where the render's coordinates have their origin (`camera` or `world`), as for
+    /// `render`.
+    #[arg(long, value_enum, default_value_t = RenderingSpace::Camera, value_name = "SPACE")]
+    pub space: RenderingSpace,
+    /// Let the scene read files only inside DIR (repeatable), as for `render`.
+    #[arg(long, value_name = "DIR")]
+    pub allow_dir: Vec<PathBuf>,
 }
 
 /// The largest preview, in pixels: the quick pass renders at most this many, one sample
@@ -165,6 +181,7 @@ struct Round {
 
 struct Watch<'a> {
     args: &'a WatchArgs,
+    policy: ReadPolicy,
     output: PathBuf,
     format: OutputFormat,
     state: Shared,
@@ -190,6 +207,13 @@ pub fn run(args: &WatchArgs) -> Outcome {
         eprint_error(&format!("scene file not found: {}", args.scene.display()));
         return Outcome::Error;
     }
+    let policy = match super::render::read_policy(&args.allow_dir) {
+        Ok(p) => p,
+        Err(message) => {
+            eprint_error(&message);
+            return Outcome::Error;
+        }
+    };
     let state: Shared = Arc::new(Mutex::new(LiveState {
         status: "starting".into(),
         scene: args.scene.display().to_string(),
@@ -226,6 +250,7 @@ pub fn run(args: &WatchArgs) -> Outcome {
     };
     let mut w = Watch {
         args,
+        policy,
         output,
         format,
         state,
@@ -373,7 +398,7 @@ impl Watch<'_> {
         let scene_path = &self.args.scene;
         let mut files = self.files_named();
         self.set_state(|s| s.set_status("rendering"));
-        let loaded = match load(scene_path) {
+        let loaded = match load_in_with(scene_path, &self.policy, self.args.space) {
             Ok(l) => l,
             Err(e) => {
                 self.report_invalid(&e.diagnostics, &mut files);
@@ -388,11 +413,11 @@ impl Watch<'_> {
         self.set_state(|s| s.set_diagnostics(&loaded.warnings));
         let start = Instant::now();
         let mut scene = loaded.scene;
-        let accel = Accel::build(&mut scene.objects, SplitMethod::Sah);
+        let accel = Accel::build(&mut scene.objects, self.args.bvh);
         let options = RenderOptions {
             threads: self.args.threads.map(usize::from),
             progress: false,
-            numerics: crate::geom::numerics::Numerics::ROBUST,
+            numerics: self.args.numerics,
             keep_linear: self.format.is_linear(),
         };
         let full = scene.image;
@@ -445,7 +470,7 @@ impl Watch<'_> {
                 samples: full.samples,
                 threads: options.threads.unwrap_or_else(rayon::current_num_threads),
                 rays: r.counts,
-                numerics: "robust",
+                numerics: self.args.numerics.name().unwrap_or("robust"),
                 bvh: accel.stats(),
                 time: crate::render::PhaseTimes::default(),
                 total_s: start.elapsed().as_secs_f64(),
