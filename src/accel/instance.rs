@@ -423,6 +423,7 @@ impl InstanceLayer {
 
     /// Whether any instance blocks `ray` in `[t_min, t_max]`.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn occluded<K: Kernel>(
         &self,
         objects: &[Object],

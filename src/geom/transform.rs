@@ -182,13 +182,13 @@ impl Transform {
     /// The linear part.
     #[must_use]
     pub fn matrix(&self) -> DMat3 {
-        self.0.matrix3.into()
+        self.0.matrix3
     }
 
     /// The translation part.
     #[must_use]
     pub fn offset(&self) -> DVec3 {
-        self.0.translation.into()
+        self.0.translation
     }
 }
 
