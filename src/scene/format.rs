@@ -244,12 +244,15 @@ pub struct CameraDef {
 #[serde(deny_unknown_fields)]
 pub struct ImageDef {
     /// Width in pixels (at least 1).
+    #[schemars(range(min = 1))]
     pub width: u32,
     /// Height in pixels (at least 1).
+    #[schemars(range(min = 1))]
     pub height: u32,
     /// Samples per axis: each pixel averages `samples x samples` camera rays (at least 1).
     /// Default: 1. The reference scene uses 2.
     #[serde(default = "one_u32")]
+    #[schemars(range(min = 1))]
     pub samples: u32,
     /// Where samples sit in a pixel: `Spec` (the original's: offsets `(i - s/2)/s` from the
     /// pixel's corner), `Centered` (offsets `(i + 1/2)/s`) or `Jittered` (one sample at a
@@ -280,6 +283,7 @@ pub struct AdaptiveDef {
     /// How many times a cell may be split (1 to 4): the finest grid has
     /// `samples * 2^depth` samples per axis, at most 64. Default: 2.
     #[serde(default = "default_depth")]
+    #[schemars(range(min = 1, max = 4))]
     pub depth: u32,
 }
 
@@ -511,14 +515,7 @@ pub fn shader_fields() -> &'static [String] {
     })
 }
 
-/// The JSON Schema of the scene format, as `ronray schema` prints it.
-#[must_use]
-pub fn json_schema() -> String {
-    let schema = schemars::schema_for!(SceneDef);
-    let mut s = serde_json::to_string_pretty(&schema).expect("a schema serialises");
-    s.push('\n');
-    s
-}
+pub use super::schema::json_schema;
 
 #[cfg(test)]
 mod tests {

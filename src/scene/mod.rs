@@ -12,6 +12,7 @@ pub mod format;
 pub(crate) mod load;
 pub(crate) mod outline;
 mod ron_error;
+pub(crate) mod schema;
 pub(crate) mod shader_names;
 pub mod source;
 pub(crate) mod suggest;

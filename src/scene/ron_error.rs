@@ -1447,14 +1447,18 @@ fn explain(
         RonError::IntegerOutOfBounds => {
             let (found, fs, fe) = signed_number(source, outline, start, (found.clone(), fs, fe));
             if found.starts_with("`-") {
+                // The field's own minimum (samples: 1), as the schema gives it.
+                let min = outline
+                    .and_then(|o| super::schema::minimum_at(&path_at(o, source.text(), fs)))
+                    .unwrap_or(0.0);
                 located(
                     source,
                     ErrorKind::Parse,
                     fs,
                     fe,
-                    format!("expected a whole number >= 0, found {found}"),
+                    format!("expected a whole number >= {min}, found {found}"),
                 )
-                .with_label("expected a whole number >= 0")
+                .with_label(format!("expected a whole number >= {min}"))
             } else {
                 located(
                     source,
