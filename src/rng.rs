@@ -68,6 +68,17 @@ impl Rng {
     }
 }
 
+/// SplitMix64's finaliser (Steele, Lea and Flood): a bijection of `u64` whose every output
+/// bit depends on every input bit. Keys made of packed coordinates become well-spread
+/// random bits this way; the area lights' sample pattern is built on it.
+#[inline]
+#[must_use]
+pub fn mix64(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
 /// The library's property tests' configuration: `cases` cases, a fixed seed so every run
 /// checks the same cases, and failures saved beside the test's source
 /// (`*.proptest-regressions`, to commit) and replayed first on the next run. The

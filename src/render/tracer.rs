@@ -90,6 +90,7 @@ impl<'a, K: Kernel> Tracer<'a, K> {
             counts,
             scratch,
             on_triangle,
+            ray,
         };
         self.scene.shaders.shade(
             object.shader,
@@ -107,12 +108,19 @@ struct ShadowRays<'t, 'a, K: Kernel> {
     counts: &'t mut RayCounts,
     scratch: &'t mut Scratch,
     on_triangle: bool,
+    /// The ray that reached the surface: its bits key the area lights' samples.
+    ray: &'t Ray,
 }
 
 /// The original's shadow-ray offset: triangle hit points moved 1e-4 along the normal.
 pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
 
 impl<K: Kernel> LightVisibility for ShadowRays<'_, '_, K> {
+    #[inline]
+    fn sample_key(&self) -> u64 {
+        crate::light::sampling::ray_key(self.ray)
+    }
+
     #[inline]
     fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool {
         self.counts.shadow += 1;

@@ -18,7 +18,7 @@ use super::{Object, Scene};
 use crate::error::ErrorKind;
 use crate::factory;
 use crate::geom::{Aabb, Plane, Shape, Sphere, Triangle};
-use crate::light::{Light, PointLight};
+use crate::light::{Light, PointLight, RectLight, SphereLight};
 use crate::render::ImageSettings;
 use crate::render::camera::{Camera, RenderingSpace};
 use crate::scene::format::Vec3Def;
@@ -376,6 +376,37 @@ impl Builder<'_> {
                             .unwrap_or(e)
                     })
                     .map(Light::Point)
+                    .map_err(|e| self.report(e, path))
+                    .ok()
+                    .map(|l| (l, path.clone()))
+            }
+            LightDef::Sphere {
+                center,
+                radius,
+                color,
+                samples,
+            } => {
+                let make = |c: Vec3| SphereLight::try_new(c, *radius, (*color).into(), *samples);
+                make(self.at(*center))
+                    .map_err(|e| make((*center).into()).err().unwrap_or(e))
+                    .map(Light::Sphere)
+                    .map_err(|e| self.report(e, path))
+                    .ok()
+                    .map(|l| (l, path.clone()))
+            }
+            LightDef::Rect {
+                corner,
+                u,
+                v,
+                color,
+                samples,
+            } => {
+                let make = |c: Vec3| {
+                    RectLight::try_new(c, (*u).into(), (*v).into(), (*color).into(), *samples)
+                };
+                make(self.at(*corner))
+                    .map_err(|e| make((*corner).into()).err().unwrap_or(e))
+                    .map(Light::Rect)
                     .map_err(|e| self.report(e, path))
                     .ok()
                     .map(|l| (l, path.clone()))
@@ -894,7 +925,11 @@ impl Builder<'_> {
                 if inside {
                     let kind = object.shape.kind_name();
                     let mut f = warning_at(Warning::LightInside,
-                        lpath.field("position"),
+                        lpath.field(match light {
+                            Light::Point(_) => "position",
+                            Light::Sphere(_) => "center",
+                            Light::Rect(_) => "corner",
+                        }),
                         format!(
                             "light is inside the closed {kind} `{opath}`: it lights nothing outside it"
                         ),

@@ -306,6 +306,51 @@ pub enum LightDef {
         /// Its colour.
         color: RgbDef,
     },
+    /// A sphere light: a ball of light giving soft shadows, sampled by `samples x samples`
+    /// shadow rays per shading point (stratified, the same in every render). Its colour
+    /// is the whole light, shared among the samples: a sphere light lights an unshadowed
+    /// point as a point light of that colour at its centre would, nearly. Not visible to
+    /// camera rays.
+    Sphere {
+        /// Its centre.
+        center: Vec3Def,
+        /// Its radius (> 0).
+        radius: f32,
+        /// Its colour.
+        color: RgbDef,
+        /// Samples per axis, 1 to 64: `samples x samples` shadow rays per shading point.
+        /// `1` is a point light at the centre (hard shadows).
+        samples: u32,
+    },
+    /// A rectangle (parallelogram) light `corner + s * u + t * v`, `s` and `t` in [0, 1]:
+    /// soft shadows from `samples.0 x samples.1` shadow rays per shading point
+    /// (`samples.0` along `u`). It shines to both sides, as an array of point lights
+    /// sharing its colour, and is not visible to camera rays.
+    Rect {
+        /// One corner.
+        corner: Vec3Def,
+        /// The first edge from the corner (not zero).
+        u: Vec3Def,
+        /// The second edge from the corner (not zero, not parallel to `u`).
+        v: Vec3Def,
+        /// Its colour.
+        color: RgbDef,
+        /// Samples along `u` and along `v`, each 1 to 64. `(1, 1)` is a point light at
+        /// the centre.
+        samples: (u32, u32),
+    },
+}
+
+impl LightDef {
+    /// The light's colour field.
+    #[must_use]
+    pub fn color(&self) -> &RgbDef {
+        match self {
+            LightDef::Point { color, .. }
+            | LightDef::Sphere { color, .. }
+            | LightDef::Rect { color, .. } => color,
+        }
+    }
 }
 
 /// A shader, by the name of one defined in `shaders` or written in place.
@@ -542,7 +587,7 @@ mod tests {
             ["SingleColor", "Checkerboard", "Phong"]
         );
         assert!(names_of::<ObjectDef>().contains(&"PlaneThrough"));
-        assert_eq!(names_of::<LightDef>(), ["Point"]);
+        assert_eq!(names_of::<LightDef>(), ["Point", "Sphere", "Rect"]);
         let mut fields = shader_fields().to_vec();
         fields.sort();
         assert_eq!(fields, ["even", "inner", "odd", "shader"]);

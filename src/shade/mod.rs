@@ -6,6 +6,7 @@
 //! [`Needs`]: a hit whose shader reads no UV gets none computed, and a shader that ignores
 //! light casts no shadow ray.
 
+pub(crate) mod area;
 pub(crate) mod checkerboard;
 pub(crate) mod color;
 pub(crate) mod phong;
@@ -60,6 +61,13 @@ pub trait LightVisibility {
     /// Whether nothing lies between `hit` and `light_position`. `normal` is the side of
     /// the surface the light is on.
     fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool;
+
+    /// The key of this shading point's area-light samples
+    /// ([`crate::light::sampling::ray_key`] of the ray that reached it). Asked only for
+    /// area lights with more than one sample.
+    fn sample_key(&self) -> u64 {
+        0
+    }
 }
 
 /// All shaders of a scene, with what each needs.
@@ -149,13 +157,21 @@ impl ShaderTable {
                 let n = p.shading_normal(hit.normal, view_dir);
                 let mut diffuse = Color::BLACK;
                 let mut specular = Color::BLACK;
-                for light in lights {
-                    let to_light = light.position() - hit.point;
+                for (index, light) in lights.iter().enumerate() {
+                    let Light::Point(point) = light else {
+                        let (d, s) = area::area_light_terms(
+                            &p, inner, light, index, hit, n, view_dir, visibility,
+                        );
+                        diffuse = diffuse + d;
+                        specular = specular + s;
+                        continue;
+                    };
+                    let to_light = point.position - hit.point;
                     let l = crate::geom::robust::unit_or_zero(to_light);
-                    if n.dot(l) <= 0.0 || !visibility.is_visible(hit, n, light.position()) {
+                    if n.dot(l) <= 0.0 || !visibility.is_visible(hit, n, point.position) {
                         continue;
                     }
-                    let (d, s) = p.light_term(inner, light.color(), n, l, view_dir);
+                    let (d, s) = p.light_term(inner, point.color, n, l, view_dir);
                     diffuse = diffuse + d;
                     specular = specular + s;
                 }
