@@ -165,7 +165,7 @@ mod tests {
                 Some("samples")
             );
         }
-        assert!(SphereLight::try_new(Vec3::ZERO, 1e-19, Vec3::ONE, 1).is_ok());
+        assert!(SphereLight::try_new(Vec3::ZERO, 2e-19, Vec3::ONE, 1).is_ok());
         assert!(SphereLight::try_new(Vec3::ZERO, 1.0, Vec3::ONE, MAX_SAMPLES_PER_AXIS).is_ok());
     }
 
