@@ -318,3 +318,87 @@ fn the_penumbra_under_a_sphere_light_is_where_the_construction_puts_it() {
     let share = floor_light(&t_lit, mid) / floor_light(&t_open, mid);
     assert!((0.3..0.7).contains(&share), "share {share} in the middle of the penumbra");
 }
+
+// ---------------------------------------------------------------------------------------
+// Numerics: shadow rays to light samples leave their surface through the robust offset.
+
+/// One convex object (`kind`), seen and lit from the same side by `light`, everything
+/// scaled by `scale` and moved by `(d, d/2, -d)`: no shadow ray can be blocked but by the
+/// object it leaves.
+fn convex_scene(kind: &str, light: &str, scale: f64, d: f64) -> String {
+    let p = |x: f64, y: f64, z: f64| format!("({:e}, {:e}, {:e})", x * scale + d, y * scale + d / 2.0, z * scale - d);
+    let v = |x: f64, y: f64, z: f64| format!("({:e}, {:e}, {:e})", x * scale, y * scale, z * scale);
+    let object = match kind {
+        "plane" => format!("Plane(normal: (0, 1, 0), point: {}, shader: \"s\")", p(0.0, 0.0, 0.0)),
+        "sphere" => format!("Sphere(center: {}, radius: {:e}, shader: \"s\")", p(0.0, 1.0, 0.0), scale),
+        _ => format!(
+            "Mesh(file: \"models/pyramid.obj\", scale: {:e}, offset: {}, shader: \"s\")",
+            2.0 * scale,
+            p(0.0, 0.0, 0.0)
+        ),
+    };
+    let light = match light {
+        "sphere" => format!("Sphere(center: {}, radius: {:e}, color: (1, 1, 1), samples: 3)", p(-3.0, 6.0, -5.0), 1.5 * scale),
+        _ => format!(
+            "Rect(corner: {}, u: {}, v: {}, color: (1, 1, 1), samples: (3, 2))",
+            p(-4.0, 6.0, -6.0),
+            v(3.0, 0.0, 0.0),
+            v(0.0, 1.0, 2.0)
+        ),
+    };
+    format!(
+        r#"Scene(
+    camera: (position: {cam}, look_at: {look}, up: (0, 1, 0), distance: 1, width: 1.2, height: 0.9),
+    image: (width: 40, height: 30),
+    lights: [{light}],
+    shaders: {{ "s": Phong(inner: SingleColor((0.8, 0.8, 0.8)), ambient: (0.1, 0.1, 0.1), diffuse: 0.8, specular: 0.5, shininess: 20) }},
+    objects: [{object}],
+)"#,
+        cam = p(0.5, 3.0, -6.0),
+        look = p(0.0, 0.6, 0.0),
+    )
+}
+
+/// Shadow rays cast and blocked rendering `text` in world space with `numerics`.
+fn shadow_counts(text: &str, numerics: ronray::geom::numerics::Numerics) -> (u64, u64) {
+    let mut scene = load("convex", text, RenderingSpace::World);
+    let accel = Accel::build(&mut scene.objects, SplitMethod::Sah);
+    let options = RenderOptions {
+        numerics,
+        ..RenderOptions::default()
+    };
+    let c = ronray::render::render(&scene, &accel, &options).expect("renders").counts;
+    (c.shadow, c.shadow_blocked)
+}
+
+/// Scales 1e-3 to 1e5 at the origin and scenes moved 1e3 to 1e5 away, for a plane, a
+/// sphere and a closed convex mesh under both kinds of area light: not one of the shadow
+/// rays to their samples is blocked. The original's fixed offsets must fail somewhere in
+/// the same sweep, or the test proves nothing.
+#[test]
+fn shadow_rays_to_light_samples_never_rehit_their_surface() {
+    use ronray::geom::numerics::Numerics;
+    let naive = Numerics {
+        error_bound_offsets: false,
+        ..Numerics::ROBUST
+    };
+    let mut failures = Vec::new();
+    let mut naive_blocked = 0;
+    let cases = (-3..=5)
+        .map(|e| (10f64.powi(e), 0.0))
+        .chain([1e3, 1e4, 1e5].map(|d| (1.0, d)));
+    for (scale, d) in cases {
+        for kind in ["plane", "sphere", "mesh"] {
+            for light in ["sphere", "rect"] {
+                let text = convex_scene(kind, light, scale, d);
+                let (cast, blocked) = shadow_counts(&text, Numerics::ROBUST);
+                if cast < 200 || blocked > 0 {
+                    failures.push(format!("{kind} under a {light} light, scale {scale:e}, moved {d:e}: {blocked} of {cast} shadow rays blocked"));
+                }
+                naive_blocked += shadow_counts(&text, naive).1;
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(naive_blocked > 0, "the original's offsets never failed: the sweep tests nothing");
+}

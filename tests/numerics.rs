@@ -1380,7 +1380,8 @@ mod scale_free_props {
     use proptest::prelude::*;
     use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
 
-    /// A random scene of the sweep's kind: every size and position a log-uniform scale
+    /// A random scene of the sweep's kind, lit by a point, a sphere and a rectangle light:
+    /// every size and position a log-uniform scale
     /// (1e-9 .. 1e18), moved by up to 1e7 (log-uniform) times that scale along each axis,
     /// the camera anywhere around it looking at a random point near the scene, with a random
     /// up and film.
@@ -1407,7 +1408,11 @@ mod scale_free_props {
     camera: (position: {eye}, look_at: {look}, up: ({:e}, {:e}, {:e}),
              distance: {:e}, width: {:e}, height: {:e}),
     image: (width: 12, height: 9, samples: 2),
-    lights: [Point(position: {light}, color: (1, 1, 1))],
+    lights: [
+        Point(position: {light}, color: (1, 1, 1)),
+        Sphere(center: {sphere_light}, radius: {r:e}, color: (0.5, 0.5, 0.5), samples: 2),
+        Rect(corner: {rect_light}, u: ({r:e}, 0, 0), v: (0, {r:e}, {r:e}), color: (0.5, 0.5, 0.5), samples: (2, 1)),
+    ],
     shaders: {{ "p": Phong(inner: SingleColor((0.8, 0.7, 0.6)), ambient: (0.1, 0.1, 0.1), diffuse: 0.8, specular: 0.5, shininess: 20) }},
     objects: [
         Plane(normal: (0, 1, 0), point: {floor}, shader: "p"),
@@ -1425,6 +1430,8 @@ mod scale_free_props {
             eye = q(eye),
             look = q(look),
             light = q([-4.0, 6.0, -5.0]),
+            sphere_light = q([3.0, 5.0, -4.0]),
+            rect_light = q([-1.0, 7.0, 2.0]),
             floor = q([0.0, 0.0, 0.0]),
             center = q([1.0, 1.0, 0.5]),
             r = s,
