@@ -12,8 +12,10 @@ use glam::Vec3;
 
 /// The diffuse and specular light that area light `light` (index `index` in the scene's
 /// lights) gives the Phong shader `p` at `hit`, with `n` the lit side's normal.
+// Kept out of line: the point lights' loop in `ShaderTable::shade` stays as small as it was
+// (a scene with only point lights pays nothing for area lights).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(never)]
 pub(super) fn area_light_terms(
     p: &Phong,
     inner: Color,
