@@ -67,8 +67,7 @@ fn scene_with(light: &str, size: (u32, u32)) -> String {
 }
 
 const SPHERE: &str = "Sphere(center: (-4, 7, -3), radius: 0.8, color: (1, 1, 1), samples: 5)";
-const RECT: &str =
-    "Rect(corner: (-5, 7, -4), u: (2, 0, 0), v: (0, 0.5, 1.5), color: (1, 0.9, 0.8), samples: (4, 3))";
+const RECT: &str = "Rect(corner: (-5, 7, -4), u: (2, 0, 0), v: (0, 0.5, 1.5), color: (1, 0.9, 0.8), samples: (4, 3))";
 
 #[test]
 fn one_sample_is_a_point_light_at_the_centre_byte_for_byte() {
@@ -88,7 +87,10 @@ fn one_sample_is_a_point_light_at_the_centre_byte_for_byte() {
         let (a, ca) = render(&scene_with(area, (80, 60)));
         let (p, cp) = render(&scene_with(&point(centre, color), (80, 60)));
         assert!(a == p, "{area}: not the point light's picture");
-        assert_eq!(ca.shadow, cp.shadow, "{area}: one shadow ray as a point light");
+        assert_eq!(
+            ca.shadow, cp.shadow,
+            "{area}: one shadow ray as a point light"
+        );
         assert_eq!(ca.shadow_blocked, cp.shadow_blocked);
         assert!(cp.shadow_blocked > 0, "the test scene has shadows");
     }
@@ -115,7 +117,10 @@ fn area_lights_cast_their_samples_and_soften_the_shadow() {
     };
     let (gp, gs) = (grey(&p), grey(&s));
     let changed = gp.iter().zip(&gs).filter(|(a, b)| a != b).count();
-    assert!(changed > 50, "only {changed} pixels differ from the point light's");
+    assert!(
+        changed > 50,
+        "only {changed} pixels differ from the point light's"
+    );
     let (_, cr) = render(&scene_with(RECT, (80, 60)));
     let ratio = cr.shadow as f64 / cp.shadow as f64;
     assert!((11.0..=12.5).contains(&ratio), "{ratio}");
@@ -134,7 +139,10 @@ fn same_bytes_with_1_2_and_3_threads() {
         let text = scene_with(light, (61, 47));
         let (one, _) = render_with(&text, &threads(1));
         for n in [2, 3] {
-            assert!(render_with(&text, &threads(n)).0 == one, "{light}: {n} threads");
+            assert!(
+                render_with(&text, &threads(n)).0 == one,
+                "{light}: {n} threads"
+            );
         }
     }
 }
@@ -157,7 +165,8 @@ fn tiles_assemble_to_the_whole_render_byte_for_byte() {
     let dir = common::scratch("area-lights", "tiles");
     for (k, light) in [SPHERE, RECT].iter().enumerate() {
         let scene = dir.join(format!("scene-{k}.ron"));
-        let text = scene_with(light, (61, 47)).replace("models/", &format!("{}/models/", root().display()));
+        let text = scene_with(light, (61, 47))
+            .replace("models/", &format!("{}/models/", root().display()));
         std::fs::write(&scene, text).unwrap();
         let s = scene.to_str().unwrap();
         let whole = dir.join(format!("whole-{k}.png"));
@@ -185,7 +194,8 @@ fn a_small_sphere_light_is_a_point_light() {
     let point = scene_with("Point(position: (-4, 7, -3), color: (1, 1, 1))", (160, 120));
     let (p, _) = render(&point);
     for radius in ["1e-3", "1e-5"] {
-        let light = format!("Sphere(center: (-4, 7, -3), radius: {radius}, color: (1, 1, 1), samples: 4)");
+        let light =
+            format!("Sphere(center: (-4, 7, -3), radius: {radius}, color: (1, 1, 1), samples: 4)");
         let (s, _) = render(&scene_with(&light, (160, 120)));
         // Off by a rounding step at most, but for a few pixels on shadow edges.
         let tolerance = Tolerance {
@@ -242,7 +252,10 @@ fn penumbra_scene(occluder: bool, samples: u32) -> String {
 /// (`theta >= a_l + a_b`). Returns `(theta + a_l - a_b, theta - a_l - a_b)`.
 fn construction(rho: f64) -> (f64, f64) {
     let x = DVec3::new(rho, 0.0, 0.0);
-    let (to_l, to_b) = (DVec3::new(0.0, LIGHT_Y, 0.0) - x, DVec3::new(0.0, BALL_Y, 0.0) - x);
+    let (to_l, to_b) = (
+        DVec3::new(0.0, LIGHT_Y, 0.0) - x,
+        DVec3::new(0.0, BALL_Y, 0.0) - x,
+    );
     let a_l = (LIGHT_R / to_l.length()).asin();
     let a_b = (BALL_R / to_b.length()).asin();
     let theta = to_l.angle_between(to_b);
@@ -278,14 +291,20 @@ fn the_penumbra_under_a_sphere_light_is_where_the_construction_puts_it() {
     let mut open = load("open", &penumbra_scene(false, samples), space);
     let lit_accel = Accel::build(&mut lit.objects, SplitMethod::Sah);
     let open_accel = Accel::build(&mut open.objects, SplitMethod::Sah);
-    let (t_lit, t_open) = (Tracer::<Robust>::new(&lit, &lit_accel), Tracer::<Robust>::new(&open, &open_accel));
+    let (t_lit, t_open) = (
+        Tracer::<Robust>::new(&lit, &lit_accel),
+        Tracer::<Robust>::new(&open, &open_accel),
+    );
     // The same ray keys the same light samples in both scenes: their ratio is the share of
     // the samples the ball hides (weighted by N.L, which varies little over the light).
     let step = 1e-3;
     let (mut first_lit, mut first_full) = (None, None);
     for k in 0..4000 {
         let rho = k as f64 * step;
-        let (a, b) = (floor_light(&t_lit, rho as f32), floor_light(&t_open, rho as f32));
+        let (a, b) = (
+            floor_light(&t_lit, rho as f32),
+            floor_light(&t_open, rho as f32),
+        );
         assert!(b > 0.0 && a <= b, "rho {rho}: {a} of {b}");
         if first_lit.is_none() && a > 0.0 {
             first_lit = Some(rho);
@@ -316,7 +335,10 @@ fn the_penumbra_under_a_sphere_light_is_where_the_construction_puts_it() {
     // Halfway across the penumbra, about half the light is hidden.
     let mid = (0.5 * (umbra + outer)) as f32;
     let share = floor_light(&t_lit, mid) / floor_light(&t_open, mid);
-    assert!((0.3..0.7).contains(&share), "share {share} in the middle of the penumbra");
+    assert!(
+        (0.3..0.7).contains(&share),
+        "share {share} in the middle of the penumbra"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -326,11 +348,25 @@ fn the_penumbra_under_a_sphere_light_is_where_the_construction_puts_it() {
 /// scaled by `scale` and moved by `(d, d/2, -d)`: no shadow ray can be blocked but by the
 /// object it leaves.
 fn convex_scene(kind: &str, light: &str, scale: f64, d: f64) -> String {
-    let p = |x: f64, y: f64, z: f64| format!("({:e}, {:e}, {:e})", x * scale + d, y * scale + d / 2.0, z * scale - d);
+    let p = |x: f64, y: f64, z: f64| {
+        format!(
+            "({:e}, {:e}, {:e})",
+            x * scale + d,
+            y * scale + d / 2.0,
+            z * scale - d
+        )
+    };
     let v = |x: f64, y: f64, z: f64| format!("({:e}, {:e}, {:e})", x * scale, y * scale, z * scale);
     let object = match kind {
-        "plane" => format!("Plane(normal: (0, 1, 0), point: {}, shader: \"s\")", p(0.0, 0.0, 0.0)),
-        "sphere" => format!("Sphere(center: {}, radius: {:e}, shader: \"s\")", p(0.0, 1.0, 0.0), scale),
+        "plane" => format!(
+            "Plane(normal: (0, 1, 0), point: {}, shader: \"s\")",
+            p(0.0, 0.0, 0.0)
+        ),
+        "sphere" => format!(
+            "Sphere(center: {}, radius: {:e}, shader: \"s\")",
+            p(0.0, 1.0, 0.0),
+            scale
+        ),
         _ => format!(
             "Mesh(file: \"models/pyramid.obj\", scale: {:e}, offset: {}, shader: \"s\")",
             2.0 * scale,
@@ -338,7 +374,11 @@ fn convex_scene(kind: &str, light: &str, scale: f64, d: f64) -> String {
         ),
     };
     let light = match light {
-        "sphere" => format!("Sphere(center: {}, radius: {:e}, color: (1, 1, 1), samples: 3)", p(-3.0, 6.0, -5.0), 1.5 * scale),
+        "sphere" => format!(
+            "Sphere(center: {}, radius: {:e}, color: (1, 1, 1), samples: 3)",
+            p(-3.0, 6.0, -5.0),
+            1.5 * scale
+        ),
         _ => format!(
             "Rect(corner: {}, u: {}, v: {}, color: (1, 1, 1), samples: (3, 2))",
             p(-4.0, 6.0, -6.0),
@@ -367,7 +407,9 @@ fn shadow_counts(text: &str, numerics: ronray::geom::numerics::Numerics) -> (u64
         numerics,
         ..RenderOptions::default()
     };
-    let c = ronray::render::render(&scene, &accel, &options).expect("renders").counts;
+    let c = ronray::render::render(&scene, &accel, &options)
+        .expect("renders")
+        .counts;
     (c.shadow, c.shadow_blocked)
 }
 
@@ -400,5 +442,8 @@ fn shadow_rays_to_light_samples_never_rehit_their_surface() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    assert!(naive_blocked > 0, "the original's offsets never failed: the sweep tests nothing");
+    assert!(
+        naive_blocked > 0,
+        "the original's offsets never failed: the sweep tests nothing"
+    );
 }

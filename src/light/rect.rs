@@ -49,13 +49,16 @@ impl RectLight {
             if e.length() == 0.0 {
                 return Err(Diagnostic::invalid(
                     arg,
-                    format!("rectangle light edge {name} must not be zero, found {}", vec3(e.as_vec3())),
+                    format!(
+                        "rectangle light edge {name} must not be zero, found {}",
+                        vec3(e.as_vec3())
+                    ),
                 )
                 .with_label("expected an edge of non-zero length"));
             }
         }
         let sine = du.cross(dv).length() / (du.length() * dv.length());
-        if !(sine >= MIN_SINE) {
+        if sine < MIN_SINE {
             return Err(Diagnostic::invalid(
                 "v",
                 format!(
@@ -110,20 +113,55 @@ mod tests {
     fn bad_fields_are_refused_in_order() {
         let nan = Vec3::splat(f32::NAN);
         let (x, y) = (Vec3::X, Vec3::Y);
-        assert_eq!(arg(RectLight::try_new(nan, nan, nan, nan, (0, 0))), "corner");
-        assert_eq!(arg(RectLight::try_new(Vec3::ZERO, nan, nan, nan, (0, 0))), "u");
-        assert_eq!(arg(RectLight::try_new(Vec3::ZERO, x, nan, nan, (0, 0))), "v");
-        assert_eq!(arg(RectLight::try_new(Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, nan, (0, 0))), "u");
-        assert_eq!(arg(RectLight::try_new(Vec3::ZERO, x, Vec3::ZERO, nan, (0, 0))), "v");
+        assert_eq!(
+            arg(RectLight::try_new(nan, nan, nan, nan, (0, 0))),
+            "corner"
+        );
+        assert_eq!(
+            arg(RectLight::try_new(Vec3::ZERO, nan, nan, nan, (0, 0))),
+            "u"
+        );
+        assert_eq!(
+            arg(RectLight::try_new(Vec3::ZERO, x, nan, nan, (0, 0))),
+            "v"
+        );
+        assert_eq!(
+            arg(RectLight::try_new(
+                Vec3::ZERO,
+                Vec3::ZERO,
+                Vec3::ZERO,
+                nan,
+                (0, 0)
+            )),
+            "u"
+        );
+        assert_eq!(
+            arg(RectLight::try_new(Vec3::ZERO, x, Vec3::ZERO, nan, (0, 0))),
+            "v"
+        );
         for v in [x * 3.0, -x, Vec3::new(1.0, 1e-9, 0.0)] {
-            assert_eq!(arg(RectLight::try_new(Vec3::ZERO, x, v, nan, (0, 0))), "v", "{v}");
+            assert_eq!(
+                arg(RectLight::try_new(Vec3::ZERO, x, v, nan, (0, 0))),
+                "v",
+                "{v}"
+            );
         }
-        assert_eq!(arg(RectLight::try_new(Vec3::ZERO, x, y, nan, (0, 0))), "color");
+        assert_eq!(
+            arg(RectLight::try_new(Vec3::ZERO, x, y, nan, (0, 0))),
+            "color"
+        );
         for s in [(0, 1), (1, 0), (MAX_SAMPLES_PER_AXIS + 1, 1), (1, u32::MAX)] {
-            assert_eq!(arg(RectLight::try_new(Vec3::ZERO, x, y, Vec3::ONE, s)), "samples");
+            assert_eq!(
+                arg(RectLight::try_new(Vec3::ZERO, x, y, Vec3::ONE, s)),
+                "samples"
+            );
         }
         // Tiny, huge and slanted rectangles are fine.
-        for (u, v) in [(x * 1e-20, y * 1e-20), (x * 1e20, y * 1e20), (x, Vec3::new(1.0, 1e-3, 0.0))] {
+        for (u, v) in [
+            (x * 1e-20, y * 1e-20),
+            (x * 1e20, y * 1e20),
+            (x, Vec3::new(1.0, 1e-3, 0.0)),
+        ] {
             assert!(RectLight::try_new(Vec3::ZERO, u, v, Vec3::ONE, (2, 3)).is_ok());
         }
     }

@@ -87,8 +87,14 @@ mod tests {
             for i in 0..5 {
                 let (u, v) = s.point(key, 2, i, j);
                 assert_eq!((u, v), s.point(key, 2, i, j), "the same every time");
-                assert!(u >= i as f32 / 5.0 && u < (i + 1) as f32 / 5.0, "u {u} of {i}");
-                assert!(v >= j as f32 / 3.0 && v < (j + 1) as f32 / 3.0, "v {v} of {j}");
+                assert!(
+                    u >= i as f32 / 5.0 && u < (i + 1) as f32 / 5.0,
+                    "u {u} of {i}"
+                );
+                assert!(
+                    v >= j as f32 / 3.0 && v < (j + 1) as f32 / 3.0,
+                    "v {v} of {j}"
+                );
                 assert_ne!((u, v), s.point(key, 3, i, j), "another light differs");
                 assert_ne!((u, v), s.point(key ^ 1, 2, i, j), "another key differs");
             }

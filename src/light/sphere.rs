@@ -24,11 +24,10 @@ pub struct SphereLight {
 /// Refuses a light's samples per axis outside `1..=MAX_SAMPLES_PER_AXIS`.
 pub(crate) fn check_samples(arg: &'static str, what: &str, n: u32) -> Result<u32, Diagnostic> {
     if n == 0 {
-        return Err(Diagnostic::invalid(
-            arg,
-            format!("{what} must be at least 1, found 0"),
-        )
-        .with_label("expected at least 1 sample per axis"));
+        return Err(
+            Diagnostic::invalid(arg, format!("{what} must be at least 1, found 0"))
+                .with_label("expected at least 1 sample per axis"),
+        );
     }
     if n > MAX_SAMPLES_PER_AXIS {
         return Err(Diagnostic::invalid(
@@ -113,7 +112,7 @@ impl SphereLight {
         let (sin_phi, cos_phi) = phi.sin_cos();
         let to_center = c - x;
         let d2 = to_center.length_squared();
-        if !(d2 > r * r) || !d2.is_finite() {
+        if d2 <= r * r || !d2.is_finite() {
             // Inside (or at the surface): uniform over the sphere.
             let z = 1.0 - 2.0 * u.0;
             let rxy = (1.0 - z * z).max(0.0).sqrt();
@@ -150,7 +149,10 @@ mod tests {
     fn bad_fields_are_refused_in_order() {
         let arg = |r: Result<SphereLight, Diagnostic>| r.unwrap_err().arg().map(str::to_owned);
         let nan = Vec3::new(f32::NAN, 0.0, 0.0);
-        assert_eq!(arg(SphereLight::try_new(nan, -1.0, nan, 0)).as_deref(), Some("center"));
+        assert_eq!(
+            arg(SphereLight::try_new(nan, -1.0, nan, 0)).as_deref(),
+            Some("center")
+        );
         for r in [f32::NAN, f32::INFINITY, 0.0, -0.0, -1.0, 1e-30, 1e30] {
             assert_eq!(
                 arg(SphereLight::try_new(Vec3::ZERO, r, nan, 0)).as_deref(),
@@ -158,7 +160,10 @@ mod tests {
                 "{r}"
             );
         }
-        assert_eq!(arg(SphereLight::try_new(Vec3::ZERO, 1.0, nan, 0)).as_deref(), Some("color"));
+        assert_eq!(
+            arg(SphereLight::try_new(Vec3::ZERO, 1.0, nan, 0)).as_deref(),
+            Some("color")
+        );
         for n in [0, MAX_SAMPLES_PER_AXIS + 1, u32::MAX] {
             assert_eq!(
                 arg(SphereLight::try_new(Vec3::ZERO, 1.0, Vec3::ONE, n)).as_deref(),
@@ -178,7 +183,13 @@ mod tests {
     #[test]
     fn samples_lie_on_the_visible_cap_and_fill_its_cone() {
         let mut rng = crate::rng::Rng::seeded(3);
-        for (r, d) in [(1.0f32, 5.0f32), (0.5, 1000.0), (2.0, 2.001), (1e-3, 10.0), (1e4, 3e4)] {
+        for (r, d) in [
+            (1.0f32, 5.0f32),
+            (0.5, 1000.0),
+            (2.0, 2.001),
+            (1e-3, 10.0),
+            (1e4, 3e4),
+        ] {
             let light = SphereLight::try_new(Vec3::new(0.0, d, 0.0), r, Vec3::ONE, 8).unwrap();
             let x = Vec3::ZERO;
             let max = cone(&light, x);
@@ -192,10 +203,16 @@ mod tests {
                 let facing = (p.as_dvec3() - light.center.as_dvec3()).dot(-axis);
                 assert!(facing > -1e-3 * f64::from(r), "r {r} d {d}: the far side");
                 let angle = p.as_dvec3().normalize().dot(axis).clamp(-1.0, 1.0).acos();
-                assert!(angle <= max * (1.0 + 1e-3) + 1e-6, "r {r} d {d}: {angle} > {max}");
+                assert!(
+                    angle <= max * (1.0 + 1e-3) + 1e-6,
+                    "r {r} d {d}: {angle} > {max}"
+                );
                 widest = widest.max(angle);
             }
-            assert!(widest > 0.95 * max, "r {r} d {d}: the cone is not filled, {widest} of {max}");
+            assert!(
+                widest > 0.95 * max,
+                "r {r} d {d}: the cone is not filled, {widest} of {max}"
+            );
         }
     }
 

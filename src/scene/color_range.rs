@@ -13,7 +13,11 @@ pub fn check(def: &SceneDef) -> Vec<Diagnostic> {
     let root = ScenePath::root();
     color(&def.background, &root.field("background"), &mut out);
     for (i, l) in def.lights.iter().enumerate() {
-        color(l.color(), &root.field("lights").index(i).field("color"), &mut out);
+        color(
+            l.color(),
+            &root.field("lights").index(i).field("color"),
+            &mut out,
+        );
     }
     for (name, s) in &def.shaders.0 {
         shader(s, &root.field("shaders").key(name), &mut out);

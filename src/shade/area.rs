@@ -26,7 +26,9 @@ pub(super) fn area_light_terms(
     view_dir: Vec3,
     visibility: &mut impl LightVisibility,
 ) -> (Color, Color) {
-    let strata = light.strata().unwrap_or(crate::light::Strata { nu: 1, nv: 1 });
+    let strata = light
+        .strata()
+        .unwrap_or(crate::light::Strata { nu: 1, nv: 1 });
     let color = light.color();
     let term = |position: Vec3, visibility: &mut _| {
         let l = unit_or_zero(position - hit.point);
@@ -137,7 +139,10 @@ mod tests {
         }
         assert!(visible > 0 && visible < 12, "{visible}");
         for (got, want) in [(d, ed / 12.0), (s, es / 12.0)] {
-            assert!((got.to_vec().as_dvec3() - want).abs().max_element() < 1e-6, "{got:?} {want}");
+            assert!(
+                (got.to_vec().as_dvec3() - want).abs().max_element() < 1e-6,
+                "{got:?} {want}"
+            );
         }
     }
 
@@ -157,11 +162,19 @@ mod tests {
             let at = (rng.unit() * rng.range(0.5, 50.0)).as_vec3();
             let samples = 1 + (rng.u64() % 8) as u32;
             let light = if case % 2 == 0 {
-                Light::Sphere(SphereLight::try_new(at, rng.range(0.01, 5.0) as f32, c, samples).unwrap())
+                Light::Sphere(
+                    SphereLight::try_new(at, rng.range(0.01, 5.0) as f32, c, samples).unwrap(),
+                )
             } else {
                 Light::Rect(
-                    RectLight::try_new(at, rng.unit().as_vec3(), rng.unit().as_vec3(), c, (samples, 9 - samples))
-                        .unwrap(),
+                    RectLight::try_new(
+                        at,
+                        rng.unit().as_vec3(),
+                        rng.unit().as_vec3(),
+                        c,
+                        (samples, 9 - samples),
+                    )
+                    .unwrap(),
                 )
             };
             let mut all = Rule {
@@ -174,8 +187,14 @@ mod tests {
             let bound_d = (color * inner.to_vec() * p.diffuse).min(Vec3::ONE);
             let bound_s = (color * p.specular).min(Vec3::ONE);
             let slack = Vec3::splat(1e-6);
-            assert!(d.to_vec().cmple(bound_d + slack).all(), "case {case}: {d:?} above {bound_d}");
-            assert!(s.to_vec().cmple(bound_s + slack).all(), "case {case}: {s:?} above {bound_s}");
+            assert!(
+                d.to_vec().cmple(bound_d + slack).all(),
+                "case {case}: {d:?} above {bound_d}"
+            );
+            assert!(
+                s.to_vec().cmple(bound_s + slack).all(),
+                "case {case}: {s:?} above {bound_s}"
+            );
             assert!(all.asked.len() as u32 <= light.shadow_rays());
         }
     }
