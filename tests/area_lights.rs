@@ -447,3 +447,63 @@ fn shadow_rays_to_light_samples_never_rehit_their_surface() {
         "the original's offsets never failed: the sweep tests nothing"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// The penumbra of a straight edge under a rectangle light.
+
+/// A 2-wide rectangle light at height 10 over a floor, its `u` edge across a straight
+/// occluder edge along z at x = 0, height 5 (a large triangle covering x < 0).
+fn edge_scene(occluder: bool) -> String {
+    let tri = if occluder {
+        r#"Triangle(a: (0, 5, -100), b: (0, 5, 100), c: (-200, 5, 0), shader: "floor"),"#
+    } else {
+        ""
+    };
+    format!(
+        r#"Scene(
+    camera: (position: (0, 20, -1), look_at: (0, 0, 0), up: (0, 1, 0), distance: 1, width: 1, height: 1),
+    image: (width: 8, height: 8),
+    lights: [Rect(corner: (-1, 10, -3), u: (2, 0, 0), v: (0, 0, 6), color: (1, 1, 1), samples: (16, 1))],
+    shaders: {{
+        "floor": Phong(inner: SingleColor((1, 1, 1)), ambient: (0, 0, 0), diffuse: 1, specular: 0, shininess: 1),
+    }},
+    objects: [
+        Plane(normal: (0, 1, 0), point: (0, 0, 0), shader: "floor"),
+        {tri}
+    ],
+)"#
+    )
+}
+
+/// The light's samples lie at `x = s` for `s` in [-1, 1] (one per sixteenth; `v` has one
+/// stratum, so `z = 0`); the segment from the floor point `(x, 0, 0)` to one crosses the
+/// occluder's plane at `(x + s) / 2`, blocked when that is below 0. So the lit share is
+/// `(1 + x) / 2` on `[-1, 1]` (a penumbra of width `w h / (H - h) = 2`), 0 before, 1 after;
+/// sixteen strata give it within 1/16, and N.L varies by less than 1 % over the light.
+#[test]
+fn a_straight_edge_under_a_rectangle_light_has_the_linear_penumbra_of_the_construction() {
+    let space = RenderingSpace::World;
+    let mut lit = load("edge", &edge_scene(true), space);
+    let mut open = load("open", &edge_scene(false), space);
+    let lit_accel = Accel::build(&mut lit.objects, SplitMethod::Sah);
+    let open_accel = Accel::build(&mut open.objects, SplitMethod::Sah);
+    let t_lit = Tracer::<Robust>::new(&lit, &lit_accel);
+    let t_open = Tracer::<Robust>::new(&open, &open_accel);
+    let mut worst = 0.0f64;
+    for k in -300..=300 {
+        let x = f64::from(k) * 0.005;
+        let share = f64::from(floor_light(&t_lit, x as f32) / floor_light(&t_open, x as f32));
+        let expected = ((1.0 + x) / 2.0).clamp(0.0, 1.0);
+        if x < -1.0 - 1e-6 {
+            assert_eq!(share, 0.0, "x {x}: in the umbra");
+        } else if x > 1.0 + 1e-6 {
+            assert_eq!(share, 1.0, "x {x}: outside the penumbra");
+        } else {
+            worst = worst.max((share - expected).abs());
+        }
+    }
+    assert!(
+        worst <= 1.0 / 16.0 + 0.01,
+        "the lit share is off by {worst}"
+    );
+}
