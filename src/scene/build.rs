@@ -903,15 +903,8 @@ impl Builder<'_> {
         objects: &[(Object, ScenePath)],
     ) {
         for (light, lpath) in lights {
-            let p = light.position();
             for (object, opath) in objects {
-                let inside = match &object.shape {
-                    Shape::Sphere(s) => (p - s.center()).length() < s.radius(),
-                    Shape::Mesh(m) => {
-                        m.bounds().contains(p) && m.is_closed() && m.contains_point(p)
-                    }
-                    _ => false,
-                };
+                let inside = light_inside(light, &object.shape);
                 if inside {
                     let kind = object.shape.kind_name();
                     let mut f = warning_at(Warning::LightInside,
@@ -930,6 +923,44 @@ impl Builder<'_> {
                 }
             }
         }
+    }
+}
+
+/// Whether all of `light` is inside the closed object `shape`: a point light's position; a
+/// sphere light's whole ball (in a mesh: its centre and six poles); a rectangle's corners
+/// and centre. Exact for spheres and convex meshes, an estimate for other meshes.
+fn light_inside(light: &Light, shape: &Shape) -> bool {
+    let (points, margin): (Vec<Vec3>, f32) = match light {
+        Light::Point(p) => (vec![p.position], 0.0),
+        Light::Sphere(l) if matches!(shape, Shape::Sphere(_)) => (vec![l.center], l.radius),
+        Light::Sphere(l) => {
+            let poles = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+            let mut points = vec![l.center];
+            points.extend(poles.map(|d| l.center + d * l.radius));
+            (points, 0.0)
+        }
+        Light::Rect(r) => (
+            vec![
+                r.corner,
+                r.corner + r.u,
+                r.corner + r.v,
+                r.corner + r.u + r.v,
+                r.center(),
+            ],
+            0.0,
+        ),
+    };
+    match shape {
+        Shape::Sphere(s) => points
+            .iter()
+            .all(|&p| (p - s.center()).length() + margin < s.radius()),
+        Shape::Mesh(m) => {
+            m.is_closed()
+                && points
+                    .iter()
+                    .all(|&p| m.bounds().contains(p) && m.contains_point(p))
+        }
+        _ => false,
     }
 }
 
