@@ -387,8 +387,9 @@ impl InstanceLayer {
         self.layer.bvh.len()
     }
 
-    /// The nearest hit in `[t_min, t_max]` on any instance, if nearer than `t_max`.
-    #[inline]
+    /// The nearest hit in `[t_min, t_max]` on any instance, if nearer than `t_max`. Out of
+    /// line, so that scenes without instances keep the traversal code they had.
+    #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn intersect<K: Kernel>(
         &self,
@@ -421,8 +422,8 @@ impl InstanceLayer {
         best
     }
 
-    /// Whether any instance blocks `ray` in `[t_min, t_max]`.
-    #[inline]
+    /// Whether any instance blocks `ray` in `[t_min, t_max]` (out of line, as above).
+    #[inline(never)]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn occluded<K: Kernel>(
         &self,
