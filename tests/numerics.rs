@@ -273,12 +273,7 @@ fn triangle_rehits(spawn: Spawn, cases: usize) -> Rehits {
             continue;
         };
         let (point, point_error) = tri.hit_point(h.bary);
-        let hit = SurfaceHit {
-            point,
-            point_error,
-            normal: tri.normal(),
-            uv: h.bary,
-        };
+        let hit = SurfaceHit::new(point, point_error, tri.normal(), h.bary);
         r.surfaces += 1;
         if !finite(&hit, h.t) {
             r.non_finite += 1;
@@ -332,12 +327,7 @@ fn sphere_rehits(spawn: Spawn, cases: usize) -> Rehits {
             continue;
         };
         let (point, point_error) = sphere.hit_point(&ray, t);
-        let hit = SurfaceHit {
-            point,
-            point_error,
-            normal: sphere.normal(point),
-            uv: Vec2::ZERO,
-        };
+        let hit = SurfaceHit::new(point, point_error, sphere.normal(point), Vec2::ZERO);
         r.surfaces += 1;
         if !finite(&hit, t) {
             r.non_finite += 1;
@@ -379,12 +369,7 @@ fn plane_rehits(spawn: Spawn, cases: usize) -> Rehits {
             continue;
         };
         let (point, point_error) = plane.hit_point(&ray, t);
-        let hit = SurfaceHit {
-            point,
-            point_error,
-            normal,
-            uv: Vec2::ZERO,
-        };
+        let hit = SurfaceHit::new(point, point_error, normal, Vec2::ZERO);
         r.surfaces += 1;
         if !finite(&hit, t) {
             r.non_finite += 1;

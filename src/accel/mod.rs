@@ -170,6 +170,7 @@ impl Accel {
                     let tris = &mesh.triangles;
                     let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
                     let order = bvh.make_items_contiguous();
+                    mesh.attrs.permute(&order);
                     permute_in_place(&mut mesh.triangles, order);
                     stats.meshes.push((i, bvh.stats()));
                     let wide = Bvh4::from_binary(&bvh);

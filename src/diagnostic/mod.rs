@@ -50,6 +50,8 @@ pub enum Warning {
     BeyondF32Range,
     /// A colour channel outside 0..1 (clamped).
     ColorOutOfRange,
+    /// A closed mesh whose faces point inward (its winding is the other way round).
+    FacesInward,
 }
 
 impl Warning {
@@ -63,6 +65,7 @@ impl Warning {
         Warning::LightInside,
         Warning::BeyondF32Range,
         Warning::ColorOutOfRange,
+        Warning::FacesInward,
     ];
 
     /// The code as `--format json` prints it: `unused_shader`, ...
@@ -77,6 +80,7 @@ impl Warning {
             Warning::LightInside => "light_inside",
             Warning::BeyondF32Range => "beyond_f32_range",
             Warning::ColorOutOfRange => "color_out_of_range",
+            Warning::FacesInward => "faces_inward",
         }
     }
 }

@@ -14,6 +14,7 @@
 
 pub(crate) mod camera;
 pub mod obj;
+pub mod obj_attrs;
 pub(crate) mod spheres;
 
 pub use crate::diagnostic::{

@@ -1,22 +1,28 @@
 //! Importing Wavefront OBJ meshes (contracts.md, "OBJ files").
 //!
-//! Only `v` and `f` lines count; every other keyword and comment is ignored. Faces may
-//! refer to vertices by 1-based or negative (relative) index, and polygons of more than
-//! three vertices are triangulated as fans. Each vertex becomes `p * scale + offset`,
-//! scale first, per component. Triangles without area are skipped and counted. Every
-//! problem is reported with the OBJ file's line and column.
+//! `v` and `f` lines always count. `vn` and `vt` lines, and the normal and texture parts
+//! of face corners (`v/vt/vn`), are read when the mesh asks for them (`normals: FromFile`,
+//! `uv: FromFile`, see [`super::obj_attrs`]) and ignored otherwise. Every other keyword
+//! (`o`, `g`, `s`, `mtllib`, `usemtl`, `l`, ...) is ignored, and so is everything from a
+//! `#` to the end of its line, on any line. Faces may refer to vertices (and normals and
+//! texture coordinates) by 1-based or negative (relative) index, and polygons of more than
+//! three vertices are triangulated as fans around their first corner. Each vertex becomes
+//! `p * scale + offset`, scale first, per component. Triangles without area are skipped
+//! and counted. Every problem is reported with the OBJ file's line and column.
 //!
 //! The reader is ronray's own rather than `tobj`'s: tobj takes 0.47 s for the benchmark's
 //! 1M-triangle mesh on the project machine (a `String` and hash-map lookups per line and
 //! corner) and its errors carry no position, while this reader parses chunks of lines on
 //! every core and knows where it is. `tobj` stays as the test oracle: a property test
-//! checks that both read the same triangles from the same files.
+//! checks that both read the same triangles, normals and texture coordinates from the
+//! same files.
 
+use super::obj_attrs::{self, MeshSettings, Normals};
 use super::{Diagnostic, Location, num, vec3};
 use crate::error::ErrorKind;
 use crate::geom::{Mesh, Triangle};
 use crate::shade::ShaderId;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use std::path::{Path, PathBuf};
 
 /// What the scene gives an OBJ import.
@@ -32,6 +38,8 @@ pub struct ObjArgs {
     pub scale: f32,
     /// The offset (applied after the scale).
     pub offset: Option<Vec3>,
+    /// Winding, normals and UVs.
+    pub settings: MeshSettings,
 }
 
 /// An imported mesh and what the import saw.
@@ -88,7 +96,7 @@ pub fn import(args: &ObjArgs) -> Result<ObjImport, Diagnostic> {
         .with_label("expected a finite number"));
     }
     let bytes = read(path, args.file_as_written.as_deref())?;
-    parse(path, &bytes, shader, args.scale, offset)
+    parse_with(path, &bytes, shader, args.scale, offset, args.settings)
 }
 
 fn read(path: &Path, as_written: Option<&str>) -> Result<Vec<u8>, Diagnostic> {
@@ -115,7 +123,7 @@ fn read(path: &Path, as_written: Option<&str>) -> Result<Vec<u8>, Diagnostic> {
 /// Files smaller than this are parsed on one thread (splitting costs more than it saves).
 const PARALLEL_BYTES: usize = 1 << 20;
 
-/// Parses OBJ `bytes` read from `path` into a mesh.
+/// Parses OBJ `bytes` read from `path` into a mesh, with the default settings.
 ///
 /// # Errors
 /// Parse errors with the line and column (see [`import`]).
@@ -126,52 +134,120 @@ pub fn parse(
     scale: f32,
     offset: Vec3,
 ) -> Result<ObjImport, Diagnostic> {
+    parse_with(path, bytes, shader, scale, offset, MeshSettings::default())
+}
+
+/// Parses OBJ `bytes` read from `path` into a mesh, with `settings`.
+///
+/// # Errors
+/// Parse errors with the line and column (see [`import`]).
+pub fn parse_with(
+    path: &Path,
+    bytes: &[u8],
+    shader: ShaderId,
+    scale: f32,
+    offset: Vec3,
+    settings: MeshSettings,
+) -> Result<ObjImport, Diagnostic> {
     let text = match std::str::from_utf8(bytes) {
         Ok(t) => t,
         Err(e) => return Err(not_utf8(path, bytes, e.valid_up_to())),
     };
     let chunks = split_lines(text);
-    // Pass 1: vertices per chunk, so that pass 2 can resolve relative indices and check
-    // every index against the file's vertex count.
-    let counts: Vec<usize> = map_chunks(&chunks, |c| count_vertices(c.text));
-    let total: usize = counts.iter().sum();
-    let mut first_vertex = Vec::with_capacity(chunks.len());
-    let mut acc = 0;
+    // Pass 1: vertices (and normals and texture coordinates) per chunk, so that pass 2
+    // can resolve relative indices and check every index against the file's counts.
+    let counts: Vec<Counts> = map_chunks(&chunks, |c| count_elements(c.text));
+    let mut total = Counts::default();
+    let mut first = Vec::with_capacity(chunks.len());
     for c in &counts {
-        first_vertex.push(acc);
-        acc += c;
+        first.push(total);
+        total = total.add(*c);
     }
     // Pass 2: parse, transform, triangulate.
     let parsed: Vec<Result<Parsed, LineError>> = map_chunks_indexed(&chunks, |i, c| {
-        parse_chunk(c.text, first_vertex[i], total, scale, offset)
+        let ctx = ChunkContext {
+            first: first[i],
+            total,
+            scale,
+            offset,
+            settings,
+        };
+        parse_chunk(c.text, &ctx)
     });
-    let mut vertices = Vec::with_capacity(total);
-    let mut faces = Vec::new();
+    let mut all = Parsed::default();
+    all.vertices.reserve(total.v);
     for (chunk, result) in chunks.iter().zip(parsed) {
         match result {
-            Ok(p) => {
-                vertices.extend(p.vertices);
-                faces.extend(p.faces);
-            }
+            Ok(p) => all.append(p),
             Err(e) => return Err(e.locate(path, text, chunk.first_line)),
         }
     }
-    let triangles: Vec<Triangle> = faces
-        .iter()
-        .map(|f| {
-            Triangle::new(
-                vertices[f[0] as usize],
-                vertices[f[1] as usize],
-                vertices[f[2] as usize],
-            )
-        })
-        .filter(|t| !t.is_degenerate())
-        .collect();
-    let skipped_degenerate = faces.len() - triangles.len();
+    let Parsed {
+        vertices,
+        normals,
+        texcoords,
+        mut faces,
+        mut face_normals,
+        mut face_uvs,
+    } = all;
+    if settings.winding == crate::geom::Winding::CounterClockwise {
+        // Stored as (a, c, b), whose normal (c - a) x (b - a) is the file's front.
+        for f in faces
+            .iter_mut()
+            .chain(&mut face_normals)
+            .chain(&mut face_uvs)
+        {
+            f.swap(1, 2);
+        }
+    }
+    let corners = |f: &[u32; 3]| {
+        Triangle::new(
+            vertices[f[0] as usize],
+            vertices[f[1] as usize],
+            vertices[f[2] as usize],
+        )
+    };
+    let mesh = if settings.normals == Normals::Flat && !settings.reads_vt() {
+        let triangles: Vec<Triangle> = faces
+            .iter()
+            .map(corners)
+            .filter(|t| !t.is_degenerate())
+            .collect();
+        Mesh::new(triangles)
+    } else {
+        let all: Vec<Triangle> = faces.iter().map(corners).collect();
+        let keep: Vec<bool> = all.iter().map(|t| !t.is_degenerate()).collect();
+        let computed;
+        let normals = match settings.normals {
+            Normals::Flat => None,
+            Normals::FromFile => Some((normals.as_slice(), face_normals.as_slice())),
+            Normals::AngleWeighted | Normals::AreaWeighted => {
+                let kept: Vec<[u32; 3]> = faces
+                    .iter()
+                    .zip(&keep)
+                    .filter_map(|(f, k)| k.then_some(*f))
+                    .collect();
+                let by_angle = settings.normals == Normals::AngleWeighted;
+                computed = obj_attrs::vertex_normals(&vertices, &kept, by_angle);
+                Some((computed.as_slice(), faces.as_slice()))
+            }
+        };
+        let uvs = settings
+            .reads_vt()
+            .then_some((texcoords.as_slice(), face_uvs.as_slice()));
+        let attrs = obj_attrs::gather(&keep, normals, uvs);
+        let triangles: Vec<Triangle> = all
+            .into_iter()
+            .zip(&keep)
+            .filter_map(|(t, k)| k.then_some(t))
+            .collect();
+        Mesh::with_attrs(triangles, attrs)
+    };
+    let skipped_degenerate = faces.len() - mesh.len();
     Ok(ObjImport {
-        mesh: Mesh::new(triangles),
+        mesh,
         shader,
-        vertices: total,
+        vertices: total.v,
         triangles: faces.len(),
         skipped_degenerate,
     })
@@ -291,15 +367,49 @@ impl<'a> Iterator for Lines<'a> {
     }
 }
 
-/// Whether a line's first word is exactly `v`.
-#[inline]
-fn is_vertex_line(line: &str) -> bool {
-    let b = line.trim_start().as_bytes();
-    b.first() == Some(&b'v') && b.get(1).is_none_or(|c| c.is_ascii_whitespace())
+/// How many `v`, `vt` and `vn` lines a run of lines has (or, summed, precedes a chunk).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct Counts {
+    v: usize,
+    vt: usize,
+    vn: usize,
 }
 
-fn count_vertices(text: &str) -> usize {
-    lines(text).filter(|l| is_vertex_line(l)).count()
+impl Counts {
+    fn add(self, o: Counts) -> Counts {
+        Counts {
+            v: self.v + o.v,
+            vt: self.vt + o.vt,
+            vn: self.vn + o.vn,
+        }
+    }
+}
+
+fn count_elements(text: &str) -> Counts {
+    let mut c = Counts::default();
+    for line in lines(text) {
+        let b = line.trim_start().as_bytes();
+        if b.first() != Some(&b'v') {
+            continue;
+        }
+        let space = |i: usize| b.get(i).is_none_or(|c| c.is_ascii_whitespace());
+        match b.get(1) {
+            _ if space(1) => c.v += 1,
+            Some(b't') if space(2) => c.vt += 1,
+            Some(b'n') if space(2) => c.vn += 1,
+            _ => {}
+        }
+    }
+    c
+}
+
+/// The line without its comment: everything from the first `#` on.
+#[inline]
+fn strip_comment(line: &str) -> &str {
+    match line.as_bytes().iter().position(|&b| b == b'#') {
+        Some(i) => &line[..i],
+        None => line,
+    }
 }
 
 /// The vertex index at the start of a face corner (`7`, `7/2`, `-1//3`).
@@ -312,11 +422,28 @@ fn corner_index(w: &str) -> Option<i64> {
     head.parse().ok()
 }
 
-/// What a chunk holds: its vertices (transformed) and its triangles (0-based indices into
-/// the file's vertices).
+/// What a chunk holds: its vertices (transformed), normals and texture coordinates (when
+/// read), and its triangles (0-based indices into the file's vertices, and per corner into
+/// its normals and texture coordinates when read).
+#[derive(Default)]
 struct Parsed {
     vertices: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    texcoords: Vec<Vec2>,
     faces: Vec<[u32; 3]>,
+    face_normals: Vec<[u32; 3]>,
+    face_uvs: Vec<[u32; 3]>,
+}
+
+impl Parsed {
+    fn append(&mut self, p: Parsed) {
+        self.vertices.extend(p.vertices);
+        self.normals.extend(p.normals);
+        self.texcoords.extend(p.texcoords);
+        self.faces.extend(p.faces);
+        self.face_normals.extend(p.face_normals);
+        self.face_uvs.extend(p.face_uvs);
+    }
 }
 
 /// A problem on a line of a chunk: the 0-based line within the chunk, the word at fault (by
@@ -334,11 +461,14 @@ impl LineError {
     fn locate(self, path: &Path, text: &str, first_line: usize) -> Diagnostic {
         let line_no = first_line + self.line;
         let raw = text.lines().nth(line_no - 1).unwrap_or("");
-        let words = words_with_columns(raw);
-        let end = raw.trim_end().chars().count() + 1;
+        // Columns are counted in the line as written; its end is where a comment starts.
+        let code = strip_comment(raw);
+        let words = words_with_columns(code);
+        let end = code.trim_end().chars().count() + 1;
         let (col, len) = match self.word.and_then(|w| words.get(w)) {
             Some(&(col, _)) if self.to_end => (col, end - col),
             Some(&(col, w)) => (col, w.chars().count()),
+            None if code.len() < raw.len() => (end, 1),
             None => (raw.chars().count() + 1, 1),
         };
         located(
@@ -353,13 +483,48 @@ impl LineError {
     }
 }
 
-fn parse_chunk(
-    text: &str,
-    first_vertex: usize,
-    total: usize,
+/// What every chunk's parse shares: where the chunk starts among the file's elements,
+/// the file's totals, the transform and the settings.
+struct ChunkContext {
+    first: Counts,
+    total: Counts,
     scale: f32,
     offset: Vec3,
-) -> Result<Parsed, LineError> {
+    settings: MeshSettings,
+}
+
+/// An index of a face corner (`word`, the corner's place on the line), 1-based or
+/// negative, resolved against `seen` elements so far and checked against `total`; `what`
+/// names the element for messages (`""`, `"normal "`, `"texture "`).
+fn resolve_index(
+    index: i64,
+    seen: usize,
+    total: usize,
+    what: &str,
+    defines: &str,
+) -> Result<u32, (String, &'static str)> {
+    if index == 0 {
+        return Err((
+            format!("face {what}index 0 is out of range: OBJ indices start at 1"),
+            "out of range",
+        ));
+    }
+    // Negative indices count back from the last element defined so far.
+    let resolved = if index < 0 {
+        seen as i64 + index + 1
+    } else {
+        index
+    };
+    if resolved < 1 || resolved as usize > total {
+        return Err((
+            format!("face {what}index {index} is out of range: the file defines {total} {defines}"),
+            "out of range",
+        ));
+    }
+    Ok((resolved - 1) as u32)
+}
+
+fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
     let error =
         |line: usize, word: Option<usize>, message: String, label: &'static str| LineError {
             line,
@@ -368,11 +533,14 @@ fn parse_chunk(
             message,
             label,
         };
-    let mut vertices = Vec::new();
-    let mut faces = Vec::new();
+    let (scale, offset, total) = (ctx.scale, ctx.offset, ctx.total);
+    let (read_vn, read_vt) = (ctx.settings.reads_vn(), ctx.settings.reads_vt());
+    let mut out = Parsed::default();
     let mut corners: Vec<u32> = Vec::with_capacity(8);
+    let mut corner_vn: Vec<u32> = Vec::with_capacity(8);
+    let mut corner_vt: Vec<u32> = Vec::with_capacity(8);
     for (i, line) in lines(text).enumerate() {
-        let mut words = line.split_ascii_whitespace();
+        let mut words = strip_comment(line).split_ascii_whitespace();
         match words.next() {
             Some("v") => {
                 let p = parse_vertex(words)
@@ -396,11 +564,23 @@ fn parse_chunk(
                         ..error(i, Some(1), message, "not finite")
                     });
                 }
-                vertices.push(q);
+                out.vertices.push(q);
+            }
+            Some("vn") if read_vn => {
+                let n = obj_attrs::parse_normal(words)
+                    .map_err(|(word, message, label)| error(i, word, message, label))?;
+                out.normals.push(n);
+            }
+            Some("vt") if read_vt => {
+                let t = obj_attrs::parse_texcoord(words)
+                    .map_err(|(word, message, label)| error(i, word, message, label))?;
+                out.texcoords.push(t);
             }
             Some("f") => {
                 corners.clear();
-                let seen = first_vertex + vertices.len();
+                corner_vn.clear();
+                corner_vt.clear();
+                let seen = ctx.first.v + out.vertices.len();
                 for (k, w) in words.enumerate() {
                     let word = Some(k + 1);
                     let Some(index) = corner_index(w) else {
@@ -411,31 +591,65 @@ fn parse_chunk(
                             "expected a vertex index",
                         ));
                     };
-                    if index == 0 {
-                        return Err(error(
-                            i,
-                            word,
-                            "face index 0 is out of range: OBJ indices start at 1".into(),
-                            "out of range",
-                        ));
+                    let v = resolve_index(index, seen, total.v, "", "vertices")
+                        .map_err(|(m, l)| error(i, word, m, l))?;
+                    corners.push(v);
+                    if read_vn || read_vt {
+                        let (vt, vn) = obj_attrs::corner_parts(w);
+                        let part = |p: Option<Result<i64, &str>>,
+                                    what: &str,
+                                    defines: &str,
+                                    seen: usize,
+                                    total: usize,
+                                    setting: &str,
+                                    form: &str|
+                         -> Result<u32, LineError> {
+                            match p {
+                                None => Err(error(
+                                    i,
+                                    word,
+                                    format!(
+                                        "face corner `{w}` names no {what}: `{setting}` needs one on every corner ({form})"
+                                    ),
+                                    "no index here",
+                                )),
+                                Some(Err(x)) => Err(error(
+                                    i,
+                                    word,
+                                    format!(
+                                        "face {what} index is not an integer, found `{x}` in `{w}`"
+                                    ),
+                                    "expected an index",
+                                )),
+                                Some(Ok(index)) => {
+                                    resolve_index(index, seen, total, &format!("{what} "), defines)
+                                        .map_err(|(m, l)| error(i, word, m, l))
+                                }
+                            }
+                        };
+                        if read_vt {
+                            corner_vt.push(part(
+                                vt,
+                                "texture",
+                                "texture coordinates (`vt`)",
+                                ctx.first.vt + out.texcoords.len(),
+                                total.vt,
+                                "uv: FromFile",
+                                "`v/vt` or `v/vt/vn`",
+                            )?);
+                        }
+                        if read_vn {
+                            corner_vn.push(part(
+                                vn,
+                                "normal",
+                                "normals (`vn`)",
+                                ctx.first.vn + out.normals.len(),
+                                total.vn,
+                                "normals: FromFile",
+                                "`v//vn` or `v/vt/vn`",
+                            )?);
+                        }
                     }
-                    // Negative indices count back from the last vertex defined so far.
-                    let resolved = if index < 0 {
-                        seen as i64 + index + 1
-                    } else {
-                        index
-                    };
-                    if resolved < 1 || resolved as usize > total {
-                        return Err(error(
-                            i,
-                            word,
-                            format!(
-                                "face index {index} is out of range: the file defines {total} vertices"
-                            ),
-                            "out of range",
-                        ));
-                    }
-                    corners.push((resolved - 1) as u32);
                 }
                 if corners.len() < 3 {
                     return Err(error(
@@ -450,13 +664,21 @@ fn parse_chunk(
                 }
                 // Polygons become fans around their first vertex.
                 for k in 1..corners.len() - 1 {
-                    faces.push([corners[0], corners[k], corners[k + 1]]);
+                    out.faces.push([corners[0], corners[k], corners[k + 1]]);
+                    if read_vn {
+                        out.face_normals
+                            .push([corner_vn[0], corner_vn[k], corner_vn[k + 1]]);
+                    }
+                    if read_vt {
+                        out.face_uvs
+                            .push([corner_vt[0], corner_vt[k], corner_vt[k + 1]]);
+                    }
                 }
             }
             _ => {}
         }
     }
-    Ok(Parsed { vertices, faces })
+    Ok(out)
 }
 
 /// `x y z`, optionally followed by a weight `w` (the point is divided by it) or a colour
@@ -778,6 +1000,7 @@ mod tests {
             shader: None,
             scale: f32::NAN,
             offset: None,
+            settings: MeshSettings::default(),
         };
         assert_eq!(import(&args).unwrap_err().arg(), Some("file"));
         let args = ObjArgs {

@@ -32,4 +32,42 @@ pub struct SurfaceHit {
     pub normal: Vec3,
     /// Texture coordinates; only computed when the hit object's shader reads them.
     pub uv: Vec2,
+    /// The unit normal lighting uses: on a smooth-shaded mesh the corners' normals
+    /// interpolated with the barycentrics and turned to `normal`'s side; else `normal`.
+    pub shading_normal: Vec3,
+    /// Where shadow rays towards `normal`'s side leave from, relative to `point`: zero
+    /// but on smooth-shaded meshes, where the point is lifted towards the curved surface
+    /// the corner normals describe (see [`crate::geom::vertex_attrs`]); `point_error`
+    /// then bounds the error of the lifted point too.
+    pub shadow_lift: Vec3,
+}
+
+impl SurfaceHit {
+    /// A flat surface record: the shading normal is the geometric one, nothing lifted.
+    #[inline]
+    #[must_use]
+    pub fn new(point: Vec3, point_error: Vec3, normal: Vec3, uv: Vec2) -> Self {
+        Self {
+            point,
+            point_error,
+            normal,
+            uv,
+            shading_normal: normal,
+            shadow_lift: Vec3::ZERO,
+        }
+    }
+
+    /// The point a shadow ray leaves from, and its error bound, for a light on the side
+    /// `side` (the geometric normal or its opposite): the hit point lifted by
+    /// [`Self::shadow_lift`] towards the front, the hit point itself towards the back.
+    #[inline]
+    #[must_use]
+    pub fn shadow_origin(&self, side: Vec3) -> (Vec3, Vec3) {
+        if self.shadow_lift == Vec3::ZERO || side.dot(self.normal) <= 0.0 {
+            (self.point, self.point_error)
+        } else {
+            let p = self.point + self.shadow_lift;
+            (p, self.point_error + p.abs() * super::robust::gamma(1))
+        }
+    }
 }

@@ -2,6 +2,7 @@
 
 use super::bbox::Aabb;
 use super::triangle::Triangle;
+use super::vertex_attrs::VertexAttrs;
 
 /// The triangles of a mesh, already scaled and offset into world space.
 ///
@@ -11,6 +12,8 @@ use super::triangle::Triangle;
 pub struct Mesh {
     /// The triangles, in world space.
     pub triangles: Vec<Triangle>,
+    /// Corner normals and UVs, in the order of `triangles` (empty: flat, barycentric UV).
+    pub attrs: VertexAttrs,
     bounds: Aabb,
 }
 
@@ -21,7 +24,22 @@ impl Mesh {
         let bounds = triangles
             .iter()
             .fold(Aabb::EMPTY, |b, t| b.union(t.bounds()));
-        Self { triangles, bounds }
+        Self {
+            triangles,
+            attrs: VertexAttrs::default(),
+            bounds,
+        }
+    }
+
+    /// A mesh of `triangles` with their corner attributes (each empty or one per triangle).
+    #[must_use]
+    pub fn with_attrs(triangles: Vec<Triangle>, attrs: VertexAttrs) -> Self {
+        debug_assert!(attrs.normals.is_empty() || attrs.normals.len() == triangles.len());
+        debug_assert!(attrs.uvs.is_empty() || attrs.uvs.len() == triangles.len());
+        Self {
+            attrs,
+            ..Self::new(triangles)
+        }
     }
 
     /// The box of all triangles (empty for an empty mesh).

@@ -16,6 +16,8 @@ pub mod robust;
 pub(crate) mod sphere;
 pub(crate) mod sphere4;
 pub mod triangle;
+pub mod vertex_attrs;
+pub mod winding;
 
 pub use bbox::Aabb;
 pub use hit::{Intersection, SurfaceHit};
@@ -24,6 +26,8 @@ pub use plane::Plane;
 pub use ray::{Ray, RayQuery};
 pub use sphere::Sphere;
 pub use triangle::{Triangle, TriangleHit};
+pub use vertex_attrs::VertexAttrs;
+pub use winding::Winding;
 
 use glam::{Vec2, Vec3};
 
@@ -50,26 +54,24 @@ impl Shape {
             Shape::Plane(p) => {
                 let (point, point_error) = p.hit_point(ray, isect.t);
                 let uv = if needs_uv { p.uv(point) } else { Vec2::ZERO };
-                SurfaceHit {
-                    point,
-                    point_error,
-                    normal: p.normal(),
-                    uv,
-                }
+                SurfaceHit::new(point, point_error, p.normal(), uv)
             }
             Shape::Sphere(s) => {
                 let (point, point_error) = s.hit_point(ray, isect.t);
                 let normal = s.normal(point);
                 let uv = if needs_uv { s.uv(normal) } else { Vec2::ZERO };
-                SurfaceHit {
-                    point,
-                    point_error,
-                    normal,
-                    uv,
-                }
+                SurfaceHit::new(point, point_error, normal, uv)
             }
             Shape::Triangle(t) => triangle_surface(t, isect),
-            Shape::Mesh(m) => triangle_surface(&m.triangles[isect.triangle as usize], isect),
+            Shape::Mesh(m) => {
+                let k = isect.triangle as usize;
+                let hit = triangle_surface(&m.triangles[k], isect);
+                if m.attrs.is_empty() {
+                    hit
+                } else {
+                    m.attrs.surface(&m.triangles[k], k, isect.bary, hit)
+                }
+            }
         }
     }
 
@@ -136,14 +138,9 @@ pub fn vec_approx_eq(a: Vec3, b: Vec3) -> bool {
 }
 
 #[inline]
-fn triangle_surface(t: &Triangle, isect: &Intersection) -> SurfaceHit {
+pub(crate) fn triangle_surface(t: &Triangle, isect: &Intersection) -> SurfaceHit {
     let (point, point_error) = t.hit_point(isect.bary);
-    SurfaceHit {
-        point,
-        point_error,
-        normal: t.normal(),
-        uv: isect.bary,
-    }
+    SurfaceHit::new(point, point_error, t.normal(), isect.bary)
 }
 
 #[cfg(test)]

@@ -119,12 +119,16 @@ impl<K: Kernel> LightVisibility for ShadowRays<'_, '_, K> {
         let (origin, t_min) = if K::NUMERICS.error_bound_offsets {
             // From an origin pushed past the hit point's error bound no re-hit of the
             // source surface is possible at t > 0, so any positive distance counts.
-            let w = light_position - hit.point;
-            let origin = offset_ray_origin(hit.point, hit.point_error, normal, w);
+            // (On a smooth-shaded mesh, from the point lifted off the facet: see
+            // `geom::vertex_attrs`.)
+            let (point, point_error) = hit.shadow_origin(normal);
+            let w = light_position - point;
+            let origin = offset_ray_origin(point, point_error, normal, w);
             (origin, f32::MIN_POSITIVE)
         } else if self.on_triangle {
             // The original: the normal as the triangle defines it, not flipped to the light.
-            (hit.point + hit.normal * NAIVE_TRIANGLE_OFFSET, EPS)
+            let (point, _) = hit.shadow_origin(normal);
+            (point + hit.normal * NAIVE_TRIANGLE_OFFSET, EPS)
         } else {
             (hit.point, EPS)
         };

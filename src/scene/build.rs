@@ -614,9 +614,17 @@ impl Builder<'_> {
             scale,
             offset,
             shader,
+            winding,
+            normals,
+            uv,
         } = o
         {
-            return self.mesh(file, *scale, offset, shader, path);
+            let settings = factory::obj_attrs::MeshSettings {
+                winding: *winding,
+                normals: *normals,
+                uv: *uv,
+            };
+            return self.mesh(file, *scale, offset, shader, settings, path);
         }
         let origin = self.origin;
         let make = |at: &dyn Fn(Vec3Def) -> Vec3| match o {
@@ -663,6 +671,7 @@ impl Builder<'_> {
         scale: f32,
         offset: &Maybe<super::format::Vec3Def>,
         shader: &Maybe<ShaderRef>,
+        settings: factory::obj_attrs::MeshSettings,
         path: &ScenePath,
     ) -> (Option<Object>, Option<PathBuf>) {
         let (shader_id, shader_problem) = self.shader_arg(shader, &path.field("shader"));
@@ -681,6 +690,7 @@ impl Builder<'_> {
             // The mesh is placed in the rendering space: its offset moved by `-origin` in
             // f64.
             offset: offset.as_option().map(|o| self.at(*o)),
+            settings,
         };
         // Imported into the rendering space; a refusal is reported with the scene's own
         // offset (imported again with it) when that gives one too.
@@ -727,6 +737,7 @@ impl Builder<'_> {
                         .with_label(format!("{n} degenerate triangle{s} skipped")),
                     );
                 }
+                self.warn_faces_inward(&import, settings, scale, path);
                 if import.mesh.is_empty() && import.skipped_degenerate == 0 {
                     self.findings.push(
                         warning_at(
@@ -757,6 +768,25 @@ impl Builder<'_> {
                 self.findings.push(f);
                 (None, resolved)
             }
+        }
+    }
+
+    /// Warns of a closed mesh whose faces point inward, when its shader lights the two
+    /// sides differently (so the picture shows it); [`crate::geom::winding`] says when a
+    /// mesh is closed.
+    fn warn_faces_inward(
+        &mut self,
+        import: &factory::obj::ObjImport,
+        settings: factory::obj_attrs::MeshSettings,
+        scale: f32,
+        path: &ScenePath,
+    ) {
+        use crate::geom::winding;
+        if !winding::shader_tells_sides(&self.table, import.shader) {
+            return;
+        }
+        if let Some(w) = winding::inward_warning(&import.mesh.triangles, settings.winding, scale) {
+            self.findings.push(w.within(path));
         }
     }
 

@@ -24,6 +24,8 @@
 //! reference are [`Maybe`]: absent is allowed by the syntax and refused by the factory in
 //! the spec's order.
 
+use crate::factory::obj_attrs::{MeshUv, Normals};
+use crate::geom::Winding;
 use crate::render::camera::Handedness;
 use crate::render::image::Transfer;
 use crate::render::sampler::SamplePattern;
@@ -423,6 +425,20 @@ pub enum ObjectDef {
         /// The shader of every triangle.
         #[serde(default)]
         shader: Maybe<ShaderRef>,
+        /// Which way round the file's faces list their corners, seen from the front:
+        /// `Clockwise` (the original's: normal `(c - a) x (b - a)`) or `CounterClockwise`
+        /// (as Blender and most exporters write). Default: `Clockwise`.
+        #[serde(default)]
+        winding: Winding,
+        /// The normals lighting uses: `Flat` (each triangle's own, the default), `FromFile`
+        /// (the file's `vn`), `AngleWeighted` or `AreaWeighted` (computed per vertex from
+        /// the faces around it); all but `Flat` are interpolated across each triangle.
+        #[serde(default)]
+        normals: Normals,
+        /// The UV checkerboards read: `Barycentric` (the weights of each triangle's second
+        /// and third corner, the default) or `FromFile` (the file's `vt`, interpolated).
+        #[serde(default)]
+        uv: MeshUv,
     },
     /// Many spheres from a text file: one per line, `x y z radius index`, where `index`
     /// (from 0) picks a shader from `shaders`. Lines starting with `#` are comments.

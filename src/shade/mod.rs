@@ -146,13 +146,23 @@ impl ShaderTable {
             }
             Shader::Phong(p) => {
                 let inner = self.shade(p.inner, hit, view_dir, lights, visibility);
-                let n = p.shading_normal(hit.normal, view_dir);
+                let n = p.lighting_normal(hit, view_dir);
                 let mut diffuse = Color::BLACK;
                 let mut specular = Color::BLACK;
                 for light in lights {
                     let to_light = light.position() - hit.point;
                     let l = crate::geom::robust::unit_or_zero(to_light);
-                    if n.dot(l) <= 0.0 || !visibility.is_visible(hit, n, light.position()) {
+                    if n.dot(l) <= 0.0 {
+                        continue;
+                    }
+                    // Shadow rays leave from the geometric surface's side the light is on
+                    // (on a flat surface, that is `n`).
+                    let side = if hit.normal.dot(l) < 0.0 {
+                        -hit.normal
+                    } else {
+                        hit.normal
+                    };
+                    if !visibility.is_visible(hit, side, light.position()) {
                         continue;
                     }
                     let (d, s) = p.light_term(inner, light.color(), n, l, view_dir);
@@ -181,12 +191,7 @@ mod tests {
     }
 
     fn surface(point: Vec3, normal: Vec3, uv: Vec2) -> SurfaceHit {
-        SurfaceHit {
-            point,
-            point_error: Vec3::ZERO,
-            normal,
-            uv,
-        }
+        SurfaceHit::new(point, Vec3::ZERO, normal, uv)
     }
 
     #[test]

@@ -114,6 +114,20 @@ impl Phong {
             n
         }
     }
+
+    /// The normal used for lighting a hit: its shading normal (the geometric one unless the
+    /// mesh is smooth-shaded), flipped when the shader is two-sided and the viewer sees
+    /// the back (told by the geometric normal, which the smooth one may cross at a
+    /// silhouette).
+    #[inline]
+    #[must_use]
+    pub fn lighting_normal(&self, hit: &crate::geom::SurfaceHit, view_dir: Vec3) -> Vec3 {
+        if self.two_sided && hit.normal.dot(view_dir) > 0.0 {
+            -hit.shading_normal
+        } else {
+            hit.shading_normal
+        }
+    }
 }
 
 #[cfg(test)]
