@@ -804,33 +804,51 @@ mod tests {
         assert_eq!(t.c, Vec3::new(22.0, 25.0, 0.0));
     }
 
-    /// tobj's triangles for `text` (its models concatenated), scaled and offset.
-    fn tobj_triangles(text: &str, scale: f32, offset: Vec3) -> Vec<Triangle> {
+    /// tobj's triangles for `text` (its models concatenated), scaled and offset, with the
+    /// corners' normals and texture coordinates when every corner has them.
+    fn tobj_read(text: &str, scale: f32, offset: Vec3) -> (Vec<Triangle>, Vec<[Vec3; 3]>, Vec<[Vec2; 3]>) {
         let options = tobj::LoadOptions {
             triangulate: true,
+            single_index: true,
             ignore_points: true,
             ignore_lines: true,
-            ..Default::default()
         };
         let (models, _) = tobj::load_obj_buf(&mut std::io::Cursor::new(text), &options, |_| {
             Ok((Vec::new(), Default::default()))
         })
         .expect("tobj reads the generated file");
-        let mut out = Vec::new();
+        let (mut tris, mut normals, mut uvs) = (Vec::new(), Vec::new(), Vec::new());
         for m in &models {
-            let p = &m.mesh.positions;
+            let (p, n, t) = (&m.mesh.positions, &m.mesh.normals, &m.mesh.texcoords);
             let at = |i: u32| {
                 let i = i as usize * 3;
                 Vec3::new(p[i], p[i + 1], p[i + 2]) * scale + offset
             };
             for f in m.mesh.indices.chunks_exact(3) {
-                let t = Triangle::new(at(f[0]), at(f[1]), at(f[2]));
-                if !t.is_degenerate() {
-                    out.push(t);
+                let tri = Triangle::new(at(f[0]), at(f[1]), at(f[2]));
+                if tri.is_degenerate() {
+                    continue;
+                }
+                tris.push(tri);
+                if n.len() == p.len() {
+                    normals.push([f[0], f[1], f[2]].map(|i| {
+                        let i = i as usize * 3;
+                        Vec3::new(n[i], n[i + 1], n[i + 2]).normalize()
+                    }));
+                }
+                if t.len() / 2 == p.len() / 3 {
+                    uvs.push([f[0], f[1], f[2]].map(|i| {
+                        let i = i as usize * 2;
+                        Vec2::new(t[i], t[i + 1])
+                    }));
                 }
             }
         }
-        out
+        (tris, normals, uvs)
+    }
+
+    fn tobj_triangles(text: &str, scale: f32, offset: Vec3) -> Vec<Triangle> {
+        tobj_read(text, scale, offset).0
     }
 
     proptest::proptest! {
@@ -838,13 +856,16 @@ mod tests {
 
         /// The reader and tobj, the well-kept crate it replaces for speed, read the same
         /// triangles from the same files: vertices with weights, polygons,
-        /// relative indices, `v/vt/vn` corners, and the keywords both ignore.
+        /// relative indices, `v/vt/vn` corners, and the keywords both ignore. Our reader
+        /// also reads the file with a `#` comment at the end of some lines (tobj reads it
+        /// without them: it refuses them).
         #[test]
         fn reads_what_tobj_reads(
             // (tobj refuses colours on only some vertices, so none are generated here.)
             vertices in proptest::collection::vec((-1e3f32..1e3, -1e3f32..1e3, -1e3f32..1e3, 0u8..3), 3..40),
             faces in proptest::collection::vec((proptest::collection::vec(0usize..1000, 3..7), proptest::bool::ANY, 0u8..3), 1..40),
             junk in proptest::collection::vec(0usize..6, 0..10),
+            comments in proptest::collection::vec(proptest::bool::ANY, 0..100),
             scale in -3f32..3.0,
         ) {
             let mut lines = vec!["# generated".to_owned()];
@@ -876,9 +897,195 @@ mod tests {
                 lines.insert(1 + (k * 7) % lines.len(), keywords[*j].to_owned());
             }
             let text = lines.join("\n") + "\n";
+            let commented = with_comments(&lines, &comments);
             let offset = Vec3::new(1.0, -2.0, 0.5);
+            let expected = tobj_triangles(&text, scale, offset);
             let ours = parse_str(&text, scale, offset).unwrap();
-            proptest::prop_assert_eq!(ours.mesh.triangles, tobj_triangles(&text, scale, offset));
+            proptest::prop_assert_eq!(&ours.mesh.triangles, &expected);
+            let ours = parse_str(&commented, scale, offset).unwrap();
+            proptest::prop_assert_eq!(&ours.mesh.triangles, &expected);
+        }
+
+        /// With `normals: FromFile` and `uv: FromFile`, the reader and tobj read the same
+        /// corner normals and texture coordinates: `v/vt/vn` corners with absolute and
+        /// relative indices, `vt` with one to three numbers, polygons, comments at the end
+        /// of lines (for our reader only).
+        #[test]
+        fn reads_the_normals_and_uvs_tobj_reads(
+            vertices in proptest::collection::vec((-1e3f32..1e3, -1e3f32..1e3, -1e3f32..1e3), 3..30),
+            normals in proptest::collection::vec((-1f32..1.0, -1f32..1.0, 0.1f32..1.0), 1..20),
+            texcoords in proptest::collection::vec((-4f32..4.0, -4f32..4.0, 0u8..3), 1..20),
+            faces in proptest::collection::vec((proptest::collection::vec((0usize..1000, 0usize..1000, 0usize..1000), 3..6), proptest::bool::ANY), 1..30),
+            comments in proptest::collection::vec(proptest::bool::ANY, 0..100),
+        ) {
+            let mut lines = vec!["mtllib scene.mtl".to_owned(), "o thing".to_owned()];
+            lines.extend(vertices.iter().map(|(x, y, z)| format!("v {x} {y} {z}")));
+            lines.extend(normals.iter().map(|(x, y, z)| format!("vn {x} {y} {z}")));
+            // tobj reads two numbers of a `vt`: a third (w) is ignored by both, and the
+            // second is always given (tobj refuses `vt u`).
+            lines.extend(texcoords.iter().map(|(u, v, kind)| match kind {
+                0 => format!("vt {u} {v}"),
+                _ => format!("vt {u} {v} 0"),
+            }));
+            lines.push("usemtl stuff".into());
+            lines.push("s 1".into());
+            let (nv, nn, nt) = (vertices.len(), normals.len(), texcoords.len());
+            for (corners, relative) in &faces {
+                let refs: Vec<String> = corners
+                    .iter()
+                    .map(|&(v, t, n)| {
+                        let idx = |i: usize, count: usize| {
+                            let i = i % count;
+                            if *relative { -((count - i) as i64) } else { i as i64 + 1 }
+                        };
+                        format!("{}/{}/{}", idx(v, nv), idx(t, nt), idx(n, nn))
+                    })
+                    .collect();
+                lines.push(format!("f {}", refs.join(" ")));
+            }
+            let text = lines.join("\n") + "\n";
+            let (tris, tobj_normals, tobj_uvs) = tobj_read(&text, 1.0, Vec3::ZERO);
+            let settings = MeshSettings {
+                normals: Normals::FromFile,
+                uv: obj_attrs::MeshUv::FromFile,
+                ..MeshSettings::default()
+            };
+            for file in [text.clone(), with_comments(&lines, &comments)] {
+                let ours = parse_with(Path::new("t.obj"), file.as_bytes(), ShaderId(0), 1.0, Vec3::ZERO, settings).unwrap();
+                proptest::prop_assert_eq!(&ours.mesh.triangles, &tris);
+                proptest::prop_assert_eq!(ours.mesh.attrs.normals.len(), tobj_normals.len());
+                for (a, b) in ours.mesh.attrs.normals.iter().zip(&tobj_normals) {
+                    for k in 0..3 {
+                        proptest::prop_assert!(a[k].abs_diff_eq(b[k], 1e-6), "{:?} vs {:?}", a, b);
+                    }
+                }
+                proptest::prop_assert_eq!(&ours.mesh.attrs.uvs, &tobj_uvs);
+            }
+        }
+    }
+
+    /// `lines` joined, with a `#` comment after the lines `comments` picks (right after
+    /// the last word or after a space, some with a `#` inside).
+    fn with_comments(lines: &[String], comments: &[bool]) -> String {
+        let mut out = String::new();
+        for (k, line) in lines.iter().enumerate() {
+            out.push_str(line);
+            if comments.get(k).copied().unwrap_or(false) {
+                out.push_str(match k % 3 {
+                    0 => " # a comment",
+                    1 => "# glued # twice",
+                    _ => "\t#",
+                });
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    fn parse_set(text: &str, settings: MeshSettings) -> Result<ObjImport, Diagnostic> {
+        parse_with(
+            Path::new("test.obj"),
+            text.as_bytes(),
+            ShaderId(0),
+            1.0,
+            Vec3::ZERO,
+            settings,
+        )
+    }
+
+    const FROM_FILE: MeshSettings = MeshSettings {
+        winding: crate::geom::Winding::Clockwise,
+        normals: Normals::FromFile,
+        uv: obj_attrs::MeshUv::FromFile,
+    };
+
+    #[test]
+    fn comments_end_any_line() {
+        let text = "v 0 0 0 # origin\nv 1 0 0#x\nv 0 1 0\t# y\nf 1 2 3 # c\nf 1 3 2# glued\n# f 1 2 9\n";
+        let m = parse_str(text, 1.0, Vec3::ZERO).unwrap();
+        assert_eq!((m.vertices, m.mesh.len()), (3, 2));
+        // Columns of errors still count the line as written; the end of a line is where
+        // its comment starts.
+        let e = parse_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 # 3\n", 1.0, Vec3::ZERO).unwrap_err();
+        assert_eq!(loc(&e), (4, 6));
+        let e = parse_str("v 0 0 0 # ok\nv 1 x 0 # bad\n", 1.0, Vec3::ZERO).unwrap_err();
+        assert_eq!(loc(&e), (2, 5));
+    }
+
+    #[test]
+    fn normals_and_uvs_follow_the_corners() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 -2\nvn 0 1 -1\nvt 0 0\nvt 1 0\nvt 0 1 0.5\nf 1/1/1 2/2/1 3/3/2\n";
+        let m = parse_set(text, FROM_FILE).unwrap();
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        assert_eq!(
+            m.mesh.attrs.normals,
+            vec![[Vec3::NEG_Z, Vec3::NEG_Z, Vec3::new(0.0, s, -s)]]
+        );
+        assert_eq!(m.mesh.attrs.uvs, vec![[Vec2::ZERO, Vec2::X, Vec2::Y]]);
+        // Counter-clockwise: the second and third corners trade places, attributes too.
+        let ccw = MeshSettings {
+            winding: crate::geom::Winding::CounterClockwise,
+            ..FROM_FILE
+        };
+        let m = parse_set(text, ccw).unwrap();
+        assert_eq!(
+            m.mesh.triangles[0],
+            Triangle::new(Vec3::ZERO, Vec3::Y, Vec3::X)
+        );
+        assert_eq!(m.mesh.attrs.uvs, vec![[Vec2::ZERO, Vec2::Y, Vec2::X]]);
+        // Not asked for: nothing read, bad `vn` lines and indices ignored as before.
+        let m = parse_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn x\nf 1//9 2//9 3//9\n", 1.0, Vec3::ZERO).unwrap();
+        assert!(m.mesh.attrs.is_empty());
+    }
+
+    #[test]
+    fn attribute_indices_out_of_range_are_located() {
+        let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\n";
+        let cases = [
+            ("f 1/1/1 2/1/1 3/1/2\n", (6, 15), "face normal index 2 is out of range: the file defines 1 normals (`vn`)"),
+            ("f 1/1/1 2/3/1 3/1/1\n", (6, 9), "face texture index 3 is out of range: the file defines 1 texture coordinates (`vt`)"),
+            ("f 1/1/1 2/1/0 3/1/1\n", (6, 9), "face normal index 0 is out of range: OBJ indices start at 1"),
+            ("f 1/1/1 2/1/-2 3/1/1\n", (6, 9), "face normal index -2 is out of range"),
+            ("f 1/1/1 2//1 3/1/1\n", (6, 9), "face corner `2//1` names no texture: `uv: FromFile` needs one"),
+            ("f 1/1 2/1 3/1\n", (6, 3), "face corner `1/1` names no normal: `normals: FromFile` needs one"),
+            ("f 1/a/1 2/1/1 3/1/1\n", (6, 3), "face texture index is not an integer, found `a` in `1/a/1`"),
+        ];
+        for (face, at, message) in cases {
+            let e = parse_set(&format!("{head}{face}"), FROM_FILE).unwrap_err();
+            assert_eq!(e.kind(), Some(ErrorKind::Parse));
+            assert_eq!(loc(&e), at, "{face}");
+            assert!(e.message.starts_with(message), "{face}: {}", e.message);
+        }
+        let e = parse_set("vn 0 0\n", FROM_FILE).unwrap_err();
+        assert_eq!(loc(&e), (1, 7));
+        let e = parse_set("vt 0 nan\n", FROM_FILE).unwrap_err();
+        assert_eq!(loc(&e), (1, 6));
+    }
+
+    #[test]
+    fn computed_normals_are_shared_by_vertex_index() {
+        // Two triangles folded along the edge 2-3: the shared corners get the weighted mean
+        // normal. At vertex 2 the first has an angle of 45 degrees and area 1/2, the
+        // second 60 degrees and area sqrt(3)/2.
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 1\nf 1 3 2\nf 2 3 4\n";
+        for (normals, w0, w1) in [
+            (Normals::AngleWeighted, 45.0, 60.0),
+            (Normals::AreaWeighted, 0.5, 0.75f32.sqrt()),
+        ] {
+            let settings = MeshSettings {
+                normals,
+                ..MeshSettings::default()
+            };
+            let m = parse_set(text, settings).unwrap();
+            let [t0, t1] = [m.mesh.triangles[0], m.mesh.triangles[1]];
+            let [n0, n1] = [&m.mesh.attrs.normals[0], &m.mesh.attrs.normals[1]];
+            assert!(n0[0].abs_diff_eq(t0.normal(), 1e-6));
+            assert!(n1[2].abs_diff_eq(t1.normal(), 1e-6));
+            let mean = (t0.normal() * w0 + t1.normal() * w1).normalize();
+            // Corner 2 of the file (index 1) is the third of t0 and the first of t1.
+            assert!(n0[2].abs_diff_eq(mean, 1e-6), "{normals:?}: {}", n0[2]);
+            assert_eq!(n0[2], n1[0]);
+            assert!(m.mesh.attrs.uvs.is_empty());
         }
     }
 
