@@ -806,7 +806,11 @@ mod tests {
 
     /// tobj's triangles for `text` (its models concatenated), scaled and offset, with the
     /// corners' normals and texture coordinates when every corner has them.
-    fn tobj_read(text: &str, scale: f32, offset: Vec3) -> (Vec<Triangle>, Vec<[Vec3; 3]>, Vec<[Vec2; 3]>) {
+    fn tobj_read(
+        text: &str,
+        scale: f32,
+        offset: Vec3,
+    ) -> (Vec<Triangle>, Vec<[Vec3; 3]>, Vec<[Vec2; 3]>) {
         let options = tobj::LoadOptions {
             triangulate: true,
             single_index: true,
@@ -1001,7 +1005,8 @@ mod tests {
 
     #[test]
     fn comments_end_any_line() {
-        let text = "v 0 0 0 # origin\nv 1 0 0#x\nv 0 1 0\t# y\nf 1 2 3 # c\nf 1 3 2# glued\n# f 1 2 9\n";
+        let text =
+            "v 0 0 0 # origin\nv 1 0 0#x\nv 0 1 0\t# y\nf 1 2 3 # c\nf 1 3 2# glued\n# f 1 2 9\n";
         let m = parse_str(text, 1.0, Vec3::ZERO).unwrap();
         assert_eq!((m.vertices, m.mesh.len()), (3, 2));
         // Columns of errors still count the line as written; the end of a line is where
@@ -1034,7 +1039,12 @@ mod tests {
         );
         assert_eq!(m.mesh.attrs.uvs, vec![[Vec2::ZERO, Vec2::Y, Vec2::X]]);
         // Not asked for: nothing read, bad `vn` lines and indices ignored as before.
-        let m = parse_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn x\nf 1//9 2//9 3//9\n", 1.0, Vec3::ZERO).unwrap();
+        let m = parse_str(
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn x\nf 1//9 2//9 3//9\n",
+            1.0,
+            Vec3::ZERO,
+        )
+        .unwrap();
         assert!(m.mesh.attrs.is_empty());
     }
 
@@ -1042,13 +1052,41 @@ mod tests {
     fn attribute_indices_out_of_range_are_located() {
         let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\n";
         let cases = [
-            ("f 1/1/1 2/1/1 3/1/2\n", (6, 15), "face normal index 2 is out of range: the file defines 1 normals (`vn`)"),
-            ("f 1/1/1 2/3/1 3/1/1\n", (6, 9), "face texture index 3 is out of range: the file defines 1 texture coordinates (`vt`)"),
-            ("f 1/1/1 2/1/0 3/1/1\n", (6, 9), "face normal index 0 is out of range: OBJ indices start at 1"),
-            ("f 1/1/1 2/1/-2 3/1/1\n", (6, 9), "face normal index -2 is out of range"),
-            ("f 1/1/1 2//1 3/1/1\n", (6, 9), "face corner `2//1` names no texture: `uv: FromFile` needs one"),
-            ("f 1/1 2/1 3/1\n", (6, 3), "face corner `1/1` names no normal: `normals: FromFile` needs one"),
-            ("f 1/a/1 2/1/1 3/1/1\n", (6, 3), "face texture index is not an integer, found `a` in `1/a/1`"),
+            (
+                "f 1/1/1 2/1/1 3/1/2\n",
+                (6, 15),
+                "face normal index 2 is out of range: the file defines 1 normals (`vn`)",
+            ),
+            (
+                "f 1/1/1 2/3/1 3/1/1\n",
+                (6, 9),
+                "face texture index 3 is out of range: the file defines 1 texture coordinates (`vt`)",
+            ),
+            (
+                "f 1/1/1 2/1/0 3/1/1\n",
+                (6, 9),
+                "face normal index 0 is out of range: OBJ indices start at 1",
+            ),
+            (
+                "f 1/1/1 2/1/-2 3/1/1\n",
+                (6, 9),
+                "face normal index -2 is out of range",
+            ),
+            (
+                "f 1/1/1 2//1 3/1/1\n",
+                (6, 9),
+                "face corner `2//1` names no texture: `uv: FromFile` needs one",
+            ),
+            (
+                "f 1/1 2/1 3/1\n",
+                (6, 3),
+                "face corner `1/1` names no normal: `normals: FromFile` needs one",
+            ),
+            (
+                "f 1/a/1 2/1/1 3/1/1\n",
+                (6, 3),
+                "face texture index is not an integer, found `a` in `1/a/1`",
+            ),
         ];
         for (face, at, message) in cases {
             let e = parse_set(&format!("{head}{face}"), FROM_FILE).unwrap_err();

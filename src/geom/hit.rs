@@ -57,13 +57,14 @@ impl SurfaceHit {
         }
     }
 
-    /// The point a shadow ray leaves from, and its error bound, for a light on the side
-    /// `side` (the geometric normal or its opposite): the hit point lifted by
-    /// [`Self::shadow_lift`] towards the front, the hit point itself towards the back.
+    /// The point a shadow ray towards `light` leaves from, and its error bound: the hit
+    /// point lifted by [`Self::shadow_lift`] when the light is on the shading normal's
+    /// side (also where the geometric normal faces away from it: the shadow terminator),
+    /// else the hit point itself.
     #[inline]
     #[must_use]
-    pub fn shadow_origin(&self, side: Vec3) -> (Vec3, Vec3) {
-        if self.shadow_lift == Vec3::ZERO || side.dot(self.normal) <= 0.0 {
+    pub fn shadow_origin(&self, light: Vec3) -> (Vec3, Vec3) {
+        if self.shadow_lift == Vec3::ZERO || (light - self.point).dot(self.shading_normal) <= 0.0 {
             (self.point, self.point_error)
         } else {
             let p = self.point + self.shadow_lift;

@@ -159,10 +159,10 @@ mod tests {
         let centre = Vec2::splat(1.0 / 3.0);
         let hit = attrs.surface(&t, 0, centre, flat(&t, centre));
         assert!(hit.shadow_lift.dot(ng) > 0.01, "{}", hit.shadow_lift);
-        let (o, _) = hit.shadow_origin(ng);
+        let (o, _) = hit.shadow_origin(hit.point + ng);
         assert!((o - hit.point).dot(ng) > 0.0);
         // Towards the back, shadow rays leave from the hit point itself.
-        assert_eq!(hit.shadow_origin(-ng).0, hit.point);
+        assert_eq!(hit.shadow_origin(hit.point - ng).0, hit.point);
         let corner = Vec2::ZERO;
         let at_a = attrs.surface(&t, 0, corner, flat(&t, corner));
         assert_eq!(at_a.shadow_lift, Vec3::ZERO);

@@ -121,13 +121,13 @@ impl<K: Kernel> LightVisibility for ShadowRays<'_, '_, K> {
             // source surface is possible at t > 0, so any positive distance counts.
             // (On a smooth-shaded mesh, from the point lifted off the facet: see
             // `geom::vertex_attrs`.)
-            let (point, point_error) = hit.shadow_origin(normal);
+            let (point, point_error) = hit.shadow_origin(light_position);
             let w = light_position - point;
             let origin = offset_ray_origin(point, point_error, normal, w);
             (origin, f32::MIN_POSITIVE)
         } else if self.on_triangle {
             // The original: the normal as the triangle defines it, not flipped to the light.
-            let (point, _) = hit.shadow_origin(normal);
+            let (point, _) = hit.shadow_origin(light_position);
             (point + hit.normal * NAIVE_TRIANGLE_OFFSET, EPS)
         } else {
             (hit.point, EPS)
