@@ -516,6 +516,12 @@ fn resolve_index(
         index
     };
     if resolved < 1 || resolved as usize > total {
+        let defines = match (total, defines) {
+            (1, "vertices") => "vertex",
+            (1, "normals (`vn`)") => "normal (`vn`)",
+            (1, "texture coordinates (`vt`)") => "texture coordinate (`vt`)",
+            _ => defines,
+        };
         return Err((
             format!("face {what}index {index} is out of range: the file defines {total} {defines}"),
             "out of range",
@@ -1055,12 +1061,12 @@ mod tests {
             (
                 "f 1/1/1 2/1/1 3/1/2\n",
                 (6, 15),
-                "face normal index 2 is out of range: the file defines 1 normals (`vn`)",
+                "face normal index 2 is out of range: the file defines 1 normal (`vn`)",
             ),
             (
                 "f 1/1/1 2/3/1 3/1/1\n",
                 (6, 9),
-                "face texture index 3 is out of range: the file defines 1 texture coordinates (`vt`)",
+                "face texture index 3 is out of range: the file defines 1 texture coordinate (`vt`)",
             ),
             (
                 "f 1/1/1 2/1/0 3/1/1\n",
