@@ -602,7 +602,7 @@ fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
                     corners.push(v);
                     if read_vn || read_vt {
                         let (vt, vn) = obj_attrs::corner_parts(w);
-                        let part = |p: Option<Result<i64, &str>>,
+                        let part = |p: obj_attrs::CornerPart<'_>,
                                     what: &str,
                                     defines: &str,
                                     seen: usize,

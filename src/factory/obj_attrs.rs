@@ -169,9 +169,12 @@ fn numbers<'a>(
     Ok(out)
 }
 
-/// The `vt` and `vn` parts of a face corner (`v`, `v/vt`, `v//vn`, `v/vt/vn`), as written:
-/// `None` when absent or empty, `Some(Err(text))` when not an integer.
-pub(crate) fn corner_parts(w: &str) -> (Option<Result<i64, &str>>, Option<Result<i64, &str>>) {
+/// One index part of a face corner: `None` when absent or empty, `Some(Err(text))` when not
+/// an integer.
+pub(crate) type CornerPart<'a> = Option<Result<i64, &'a str>>;
+
+/// The `vt` and `vn` parts of a face corner (`v`, `v/vt`, `v//vn`, `v/vt/vn`), as written.
+pub(crate) fn corner_parts(w: &str) -> (CornerPart<'_>, CornerPart<'_>) {
     let mut parts = w.splitn(3, '/').skip(1);
     let mut part = || {
         parts

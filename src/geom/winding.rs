@@ -89,7 +89,8 @@ pub fn orientation(triangles: &[Triangle]) -> Orientation {
     // Six times the volume, with the sign of the stored normals: (c - a) x (b - a) points
     // out of a solid when a . (b x c) is negative.
     let volume = -sum / 6.0;
-    if !(volume.abs() > 1e-9 * magnitude / 6.0) {
+    let negligible = volume.is_nan() || volume.abs() <= 1e-9 * magnitude / 6.0;
+    if negligible {
         Orientation::Flat
     } else if volume > 0.0 {
         Orientation::Outward(volume)
@@ -120,7 +121,7 @@ pub fn is_closed(triangles: &[Triangle]) -> bool {
     }
     edges
         .iter()
-        .all(|&e| edges.binary_search(&(e << 32 | e >> 32)).is_ok())
+        .all(|&e| edges.binary_search(&e.rotate_right(32)).is_ok())
 }
 
 /// The warning for a closed mesh (`triangles` as stored, read with `winding`, scaled by
