@@ -57,6 +57,19 @@ impl SurfaceHit {
         }
     }
 
+    /// The geometric normal turned to the side of direction `l`: the side shadow rays
+    /// towards a light in direction `l` leave from. (For a flat surface lit along `l`, the
+    /// lighting normal itself.)
+    #[inline]
+    #[must_use]
+    pub fn side_towards(&self, l: Vec3) -> Vec3 {
+        if self.normal.dot(l) < 0.0 {
+            -self.normal
+        } else {
+            self.normal
+        }
+    }
+
     /// The point a shadow ray towards `light` leaves from, and its error bound: the hit
     /// point lifted by [`Self::shadow_lift`] when the light is on the shading normal's
     /// side (also where the geometric normal faces away from it: the shadow terminator),
