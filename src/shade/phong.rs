@@ -95,6 +95,12 @@ impl Phong {
     ) -> (Color, Color) {
         let n_dot_l = n.dot(l).max(0.0);
         let diffuse = (light * inner).scale(self.diffuse).scale(n_dot_l);
+        if self.specular.to_bits() == 0 {
+            // ks = +0: `light.scale(0)` is +0 in every channel (lights are finite), and
+            // `+0 * x^n` is +0 or NaN, which clamps to 0: the term below is exactly black,
+            // so its `powf` is skipped (the benchmark floors are ks = 0).
+            return (diffuse, Color::BLACK);
+        }
         let r = view_dir.reflect(n);
         let r_dot_l = r.dot(l).max(0.0);
         let specular = light
