@@ -270,13 +270,21 @@ impl Accel {
         if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
             return best;
         }
-        let tri_ray = TriangleRay::new(ray);
+        // Prepared at the first triangle leaf the ray reaches: most rays that miss every
+        // mesh box never pay for it.
+        let mut tri_ray = LazyTriangleRay::new(ray);
         let triangles = &self.triangles;
         t_max = triangles
             .bvh
             .intersect::<K>(&q, top, t_min, t_max, |first, count, t_max| {
-                let (k, h) =
-                    nearest_triangle::<K>(&triangles.items, first, count, &tri_ray, t_min, t_max)?;
+                let (k, h) = nearest_triangle::<K>(
+                    &triangles.items,
+                    first,
+                    count,
+                    tri_ray.get(),
+                    t_min,
+                    t_max,
+                )?;
                 let object = triangles.objects[k as usize];
                 best = Some(Intersection {
                     t: h.t,
@@ -292,9 +300,15 @@ impl Accel {
             .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
                 let mut hit = None;
                 for &object in &meshes.items[first as usize..(first + count) as usize] {
-                    if let Some(h) =
-                        self.intersect_mesh::<K>(objects, object, &q, &tri_ray, t_min, t_max, mesh)
-                    {
+                    if let Some(h) = self.intersect_mesh::<K>(
+                        objects,
+                        object,
+                        &q,
+                        &mut tri_ray,
+                        t_min,
+                        t_max,
+                        mesh,
+                    ) {
                         t_max = h.t;
                         hit = Some(h);
                     }
@@ -312,7 +326,7 @@ impl Accel {
         objects: &[Object],
         object: u32,
         q: &RayQuery,
-        tri_ray: &TriangleRay,
+        tri_ray: &mut LazyTriangleRay,
         t_min: f32,
         t_max: f32,
         stack: &mut bvh4::Stack,
@@ -323,8 +337,14 @@ impl Accel {
         let bvh = self.mesh_bvhs[object as usize].as_ref()?;
         let mut found = None;
         bvh.intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
-            let (k, h) =
-                nearest_triangle::<K>(&mesh.triangles, first, count, tri_ray, t_min, t_max)?;
+            let (k, h) = nearest_triangle::<K>(
+                &mesh.triangles,
+                first,
+                count,
+                tri_ray.get(),
+                t_min,
+                t_max,
+            )?;
             found = Some(Intersection {
                 t: h.t,
                 object,
@@ -375,13 +395,13 @@ impl Accel {
         if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
             return false;
         }
-        let tri_ray = TriangleRay::new(ray);
+        let mut tri_ray = LazyTriangleRay::new(ray);
         let triangles = &self.triangles.items;
         if self
             .triangles
             .bvh
             .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                any_triangle::<K>(triangles, first, count, &tri_ray, t_min, t_max)
+                any_triangle::<K>(triangles, first, count, tri_ray.get(), t_min, t_max)
             })
         {
             return true;
@@ -400,10 +420,39 @@ impl Accel {
                             return false;
                         };
                         bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
-                            any_triangle::<K>(&m.triangles, first, count, &tri_ray, t_min, t_max)
+                            any_triangle::<K>(
+                                &m.triangles,
+                                first,
+                                count,
+                                tri_ray.get(),
+                                t_min,
+                                t_max,
+                            )
                         })
                     })
             })
+    }
+}
+
+/// A ray's preparation for triangle tests, made when first needed.
+struct LazyTriangleRay<'r> {
+    ray: &'r Ray,
+    prepared: Option<TriangleRay>,
+}
+
+impl<'r> LazyTriangleRay<'r> {
+    #[inline(always)]
+    fn new(ray: &'r Ray) -> Self {
+        Self {
+            ray,
+            prepared: None,
+        }
+    }
+
+    #[inline(always)]
+    fn get(&mut self) -> &TriangleRay {
+        let ray = self.ray;
+        self.prepared.get_or_insert_with(|| TriangleRay::new(ray))
     }
 }
 
