@@ -65,7 +65,12 @@ pub fn import(args: &SpheresArgs) -> Result<Vec<(Sphere, ShaderId)>, Diagnostic>
         }
         err
     })?;
-    let text = String::from_utf8_lossy(&bytes);
+    // `from_utf8` first: its check is several times faster than the lossy one's, which
+    // only a file with invalid bytes needs.
+    let text = match std::str::from_utf8(&bytes) {
+        Ok(t) => std::borrow::Cow::Borrowed(t),
+        Err(_) => String::from_utf8_lossy(&bytes),
+    };
     parse(path, &text, &args.shaders, args.origin)
 }
 
@@ -80,8 +85,58 @@ pub fn parse(
     shaders: &[ShaderId],
     origin: DVec3,
 ) -> Result<Vec<(Sphere, ShaderId)>, Diagnostic> {
+    use rayon::prelude::*;
+    // Runs of whole lines parsed on every core; the runs keep the file's order, so the
+    // spheres come out in it and the first bad line of the file is the one reported.
+    let chunks = line_runs(text);
+    if chunks.len() == 1 {
+        return parse_lines(path, text, 0, shaders, origin);
+    }
+    let parts: Vec<_> = chunks
+        .par_iter()
+        .map(|&(first_line, run)| parse_lines(path, run, first_line, shaders, origin))
+        .collect();
     let mut out = Vec::with_capacity(text.len() / 40);
-    for (i, line) in text.lines().enumerate() {
+    for part in parts {
+        out.extend(part?);
+    }
+    Ok(out)
+}
+
+/// Below this size a sphere list is parsed on one thread.
+const PARALLEL_BYTES: usize = 1 << 18;
+
+/// `text` cut into runs of whole lines, a few per thread: (lines before the run, run).
+fn line_runs(text: &str) -> Vec<(usize, &str)> {
+    if text.len() < PARALLEL_BYTES {
+        return vec![(0, text)];
+    }
+    let target = text.len() / (4 * rayon::current_num_threads()) + 1;
+    let bytes = text.as_bytes();
+    let (mut runs, mut start, mut lines) = (Vec::new(), 0, 0);
+    while start < text.len() {
+        let mut end = (start + target).min(text.len());
+        while end < text.len() && bytes[end - 1] != b'\n' {
+            end += 1;
+        }
+        let run = &text[start..end];
+        runs.push((lines, run));
+        lines += run.bytes().filter(|&b| b == b'\n').count();
+        start = end;
+    }
+    runs
+}
+
+/// Parses the lines of `text`, the first of which is line `lines_before + 1` of the file.
+fn parse_lines(
+    path: &Path,
+    text: &str,
+    lines_before: usize,
+    shaders: &[ShaderId],
+    origin: DVec3,
+) -> Result<Vec<(Sphere, ShaderId)>, Diagnostic> {
+    let mut out = Vec::with_capacity(text.len() / 40);
+    for (i, line) in (lines_before..).zip(text.lines()) {
         let trimmed = line.trim_start();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
@@ -215,6 +270,55 @@ mod tests {
         assert_eq!(loc("0 0 inf 1 0\n"), (1, 5));
         assert_eq!(loc("0 0 0 1 0 9\n"), (1, 11));
         assert_eq!(loc("0 0 0 1e39 0\n"), (1, 7));
+    }
+
+    /// A list large enough to be parsed in runs on several threads: the same spheres, in
+    /// the same order, as one pass over its lines; and the first bad line of the file (not
+    /// of whichever run finishes first) is the one reported, at its own line number.
+    #[test]
+    fn large_lists_parse_in_runs_as_in_one_pass() {
+        let mut text = String::from("# header\r\n");
+        let mut k = 0u32;
+        while text.len() < 3 * PARALLEL_BYTES {
+            k += 1;
+            let blank = if k % 97 == 0 { "\n   \n# note\n" } else { "" };
+            text.push_str(&format!(
+                "{}.25 -{} {}e-2 0.{} {}{}\r\n",
+                k % 1000,
+                k % 77,
+                k,
+                1 + k % 9,
+                k % 2,
+                blank
+            ));
+        }
+        let runs = line_runs(&text);
+        assert!(runs.len() > 1, "the test must cover several runs");
+        let joined: String = runs.iter().map(|r| r.1).collect();
+        assert_eq!(joined, text, "runs cover the text exactly once, in order");
+        let one_pass = parse_lines(Path::new("s.txt"), &text, 0, &ids(), DVec3::ZERO).unwrap();
+        let in_runs = parse(Path::new("s.txt"), &text, &ids(), DVec3::ZERO).unwrap();
+        assert_eq!(in_runs, one_pass);
+        assert!(in_runs.len() > 10_000);
+        // Break a line in the middle of the second run and one near the end: the earlier
+        // is reported, with its line number in the whole file.
+        let lines: Vec<&str> = text.lines().collect();
+        let early = runs[1].0 + runs[1].1.lines().count() / 2;
+        let late = lines.len() - 3;
+        let broken: String = lines
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                if i + 1 == early || i + 1 == late {
+                    "1 2 x 4 0\n".to_owned()
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect();
+        let e = parse(Path::new("s.txt"), &broken, &ids(), DVec3::ZERO).unwrap_err();
+        let loc = e.location.unwrap();
+        assert_eq!((loc.line, loc.column), (early, 5));
     }
 
     #[test]
