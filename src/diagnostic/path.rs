@@ -20,9 +20,12 @@ pub enum Segment {
 }
 
 /// A path from the root of a scene file to one value in it.
+///
+/// Shared, not copied, when cloned: every sphere of a 100,000-sphere list carries its
+/// list's path, and copying the segments for each took half the list's load time.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
 pub struct ScenePath {
-    segments: Vec<Segment>,
+    segments: std::sync::Arc<[Segment]>,
 }
 
 impl ScenePath {
@@ -65,23 +68,29 @@ impl ScenePath {
     /// This path extended by all segments of `tail`.
     #[must_use]
     pub fn join(&self, tail: &ScenePath) -> Self {
-        let mut segments = self.segments.clone();
+        let mut segments = self.segments.to_vec();
         segments.extend(tail.segments.iter().cloned());
-        Self { segments }
+        Self {
+            segments: segments.into(),
+        }
     }
 
     /// The path without its last segment (the root stays the root).
     #[must_use]
     pub fn parent(&self) -> Self {
-        let mut segments = self.segments.clone();
+        let mut segments = self.segments.to_vec();
         segments.pop();
-        Self { segments }
+        Self {
+            segments: segments.into(),
+        }
     }
 
     fn with(&self, segment: Segment) -> Self {
-        let mut segments = self.segments.clone();
+        let mut segments = self.segments.to_vec();
         segments.push(segment);
-        Self { segments }
+        Self {
+            segments: segments.into(),
+        }
     }
 }
 
