@@ -76,8 +76,20 @@ fn srgb_thresholds() -> &'static [f32; 255] {
     })
 }
 
-/// Cells of the first guess of [`srgb_encode`]: fine enough that a guess is never more
-/// than two steps below the answer (the thresholds are at least 3e-4 apart).
+/// [`srgb_thresholds`] with `+inf` after the last: `steps[v]` is where value `v` ends, for
+/// every `v` a `u8` can be, so the encoder's step needs no bounds check.
+fn srgb_steps() -> &'static [f32; 256] {
+    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut s = [f32::INFINITY; 256];
+        s[..255].copy_from_slice(srgb_thresholds());
+        s
+    })
+}
+
+/// Cells of the first guess of [`srgb_encode`]: narrower (1.2e-4) than the smallest gap
+/// between two thresholds (3e-4), so a cell holds at most one threshold and a guess is
+/// at most one step below the answer (a test checks every cell).
 const SRGB_CELLS: usize = 8192;
 
 /// The lowest 8-bit value in each cell `[k, k + 1) / SRGB_CELLS` of [0, 1].
@@ -105,7 +117,7 @@ fn srgb_encode(c: f32) -> u8 {
 #[derive(Debug, Clone, Copy)]
 pub struct Encoder {
     transfer: Transfer,
-    thresholds: &'static [f32; 255],
+    steps: &'static [f32; 256],
     guesses: &'static [u8; SRGB_CELLS + 1],
 }
 
@@ -115,7 +127,7 @@ impl Encoder {
     pub fn new(transfer: Transfer) -> Self {
         Self {
             transfer,
-            thresholds: srgb_thresholds(),
+            steps: srgb_steps(),
             guesses: srgb_guesses(),
         }
     }
@@ -130,11 +142,9 @@ impl Encoder {
         match self.transfer {
             Transfer::Linear => (c * 255.0).floor() as u8,
             Transfer::Srgb => {
-                let mut v = self.guesses[(c * SRGB_CELLS as f32) as usize];
-                while v < 255 && c >= self.thresholds[v as usize] {
-                    v += 1;
-                }
-                v
+                // `c * 8192` is exact (a power of two), so the cell is the right one.
+                let v = self.guesses[((c * SRGB_CELLS as f32) as usize).min(SRGB_CELLS)];
+                v + u8::from(c >= self.steps[usize::from(v)])
             }
         }
     }
@@ -173,17 +183,24 @@ impl RgbImage {
     pub fn to_png(&self, path: &Path) -> Result<Vec<u8>, RenderError> {
         use image::ImageEncoder;
         let mut out = Vec::new();
-        image::codecs::png::PngEncoder::new(&mut out)
-            .write_image(
-                &self.pixels,
-                self.width,
-                self.height,
-                image::ExtendedColorType::Rgb8,
-            )
-            .map_err(|e| RenderError::Encode {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
+        // Fast deflate (the `image` default) with the Sub filter on every row: against the
+        // adaptive choice per row, 20-38 % less encoding time on the bench images for 3-7 %
+        // more bytes (3 % fewer on many-spheres); README, "Performance", has the figures.
+        image::codecs::png::PngEncoder::new_with_quality(
+            &mut out,
+            image::codecs::png::CompressionType::Fast,
+            image::codecs::png::FilterType::Sub,
+        )
+        .write_image(
+            &self.pixels,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| RenderError::Encode {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         Ok(out)
     }
 
@@ -252,6 +269,20 @@ mod tests {
             let below = f32::from_bits(t.to_bits() - 1);
             assert_eq!(Transfer::Srgb.encode(below), srgb_exact(below));
         }
+    }
+
+    #[test]
+    fn every_srgb_guess_cell_holds_at_most_one_threshold() {
+        let t = srgb_thresholds();
+        for k in 0..SRGB_CELLS {
+            let (lo, hi) = (
+                k as f32 / SRGB_CELLS as f32,
+                (k + 1) as f32 / SRGB_CELLS as f32,
+            );
+            let inside = t.iter().filter(|&&x| lo < x && x < hi).count();
+            assert!(inside <= 1, "cell {k} holds {inside} thresholds");
+        }
+        assert!(t.windows(2).all(|w| w[1] - w[0] > 1.0 / SRGB_CELLS as f32));
     }
 
     #[test]
