@@ -281,7 +281,11 @@ mod tests {
         let mut k = 0u32;
         while text.len() < 3 * PARALLEL_BYTES {
             k += 1;
-            let blank = if k.is_multiple_of(97) { "\n   \n# note\n" } else { "" };
+            let blank = if k.is_multiple_of(97) {
+                "\n   \n# note\n"
+            } else {
+                ""
+            };
             text.push_str(&format!(
                 "{}.25 -{} {}e-2 0.{} {}{}\r\n",
                 k % 1000,
