@@ -507,3 +507,31 @@ fn a_straight_edge_under_a_rectangle_light_has_the_linear_penumbra_of_the_constr
         "the lit share is off by {worst}"
     );
 }
+
+#[test]
+fn validate_says_what_the_area_lights_cost() {
+    let out = Command::new(env!("CARGO_BIN_EXE_ronray"))
+        .args([
+            "validate",
+            "scenes/effects/soft-shadows.ron",
+            "scenes/effects/room.ron",
+            "scenes/demo.ron",
+        ])
+        .current_dir(root())
+        .output()
+        .expect("ronray runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("; 1 light (1 sphere: up to 36 shadow rays per shaded hit);"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("; 1 light (1 rect: up to 30 shadow rays per shaded hit);"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("demo.ron: 640 x 480, 2 x 2 samples; 1 light; "),
+        "{stdout}"
+    );
+}

@@ -106,14 +106,18 @@ pub fn contents_summary(loaded: &Loaded) -> String {
     } else {
         format!("{objects} ({})", kinds.join(", "))
     };
+    let lights = plural(scene.lights.len(), "light", "lights");
+    let lights = match crate::light::describe_area_lights(&scene.lights) {
+        Some(area) => format!("{lights} ({area})"),
+        None => lights,
+    };
     let i = &scene.image;
     format!(
-        "{} x {}, {} x {} samples; {}; {objects}; {}",
+        "{} x {}, {} x {} samples; {lights}; {objects}; {}",
         i.width,
         i.height,
         i.samples,
         i.samples,
-        plural(scene.lights.len(), "light", "lights"),
         plural(loaded.imports.len(), "imported file", "imported files"),
     )
 }

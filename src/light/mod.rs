@@ -86,3 +86,53 @@ impl Light {
         }
     }
 }
+
+/// What a scene's area lights cost, for `ronray validate`'s summary: `"1 sphere, 1 rect: up
+/// to 61 shadow rays per shaded hit"`; `None` when every light is a point light (whose one
+/// shadow ray each the summary does not spell out).
+#[must_use]
+pub fn describe_area_lights(lights: &[Light]) -> Option<String> {
+    let count = |kind: &str| lights.iter().filter(|l| l.kind_name() == kind).count();
+    let (spheres, rects) = (count("Sphere"), count("Rect"));
+    if spheres + rects == 0 {
+        return None;
+    }
+    let mut parts = Vec::new();
+    if count("Point") > 0 {
+        parts.push(format!("{} point", count("Point")));
+    }
+    if spheres > 0 {
+        parts.push(format!("{spheres} sphere"));
+    }
+    if rects > 0 {
+        parts.push(format!("{rects} rect"));
+    }
+    let rays: u64 = lights.iter().map(|l| u64::from(l.shadow_rays())).sum();
+    Some(format!(
+        "{}: up to {rays} shadow rays per shaded hit",
+        parts.join(", ")
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn area_lights_are_described_with_their_shadow_rays() {
+        let point = Light::Point(PointLight::new(Vec3::ZERO, Color::WHITE));
+        assert_eq!(describe_area_lights(&[point, point]), None);
+        let sphere = Light::Sphere(SphereLight::try_new(Vec3::ZERO, 1.0, Vec3::ONE, 6).unwrap());
+        let rect = Light::Rect(
+            RectLight::try_new(Vec3::ZERO, Vec3::X, Vec3::Z, Vec3::ONE, (6, 5)).unwrap(),
+        );
+        assert_eq!(
+            describe_area_lights(&[point, sphere, rect]).as_deref(),
+            Some("1 point, 1 sphere, 1 rect: up to 67 shadow rays per shaded hit")
+        );
+        assert_eq!(
+            point.shadow_rays() + sphere.shadow_rays() + rect.shadow_rays(),
+            67
+        );
+    }
+}
