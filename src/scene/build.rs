@@ -392,7 +392,8 @@ impl Builder<'_> {
                 samples,
             } => {
                 let make = |c: Vec3| {
-                    RectLight::try_new(c, (*u).into(), (*v).into(), (*color).into(), *samples)
+                    let n = (samples.0, samples.1);
+                    RectLight::try_new(c, (*u).into(), (*v).into(), (*color).into(), n)
                 };
                 make(self.at(*corner))
                     .map_err(|e| make((*corner).into()).err().unwrap_or(e))

@@ -324,6 +324,7 @@ pub enum LightDef {
         color: RgbDef,
         /// Samples per axis, 1 to 64: `samples x samples` shadow rays per shading point.
         /// `1` is a point light at the centre (hard shadows).
+        #[schemars(range(min = 1, max = 64))]
         samples: u32,
     },
     /// A rectangle (parallelogram) light `corner + s * u + t * v`, `s` and `t` in [0, 1]:
@@ -341,9 +342,16 @@ pub enum LightDef {
         color: RgbDef,
         /// Samples along `u` and along `v`, each 1 to 64. `(1, 1)` is a point light at
         /// the centre.
-        samples: (u32, u32),
+        samples: SamplesDef,
     },
 }
+
+/// Samples of a rectangle light along its two edges, `(nu, nv)`, each 1 to 64.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct SamplesDef(
+    #[schemars(range(min = 1, max = 64))] pub u32,
+    #[schemars(range(min = 1, max = 64))] pub u32,
+);
 
 impl LightDef {
     /// The light's colour field.
