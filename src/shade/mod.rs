@@ -154,7 +154,7 @@ impl ShaderTable {
             }
             Shader::Phong(p) => {
                 let inner = self.shade(p.inner, hit, view_dir, lights, visibility);
-                let n = p.shading_normal(hit.normal, view_dir);
+                let n = p.lighting_normal(hit, view_dir);
                 let mut diffuse = Color::BLACK;
                 let mut specular = Color::BLACK;
                 for (index, light) in lights.iter().enumerate() {
@@ -168,7 +168,13 @@ impl ShaderTable {
                     };
                     let to_light = point.position - hit.point;
                     let l = crate::geom::robust::unit_or_zero(to_light);
-                    if n.dot(l) <= 0.0 || !visibility.is_visible(hit, n, point.position) {
+                    if n.dot(l) <= 0.0 {
+                        continue;
+                    }
+                    // Shadow rays leave from the geometric surface's side the light is on
+                    // (on a flat surface, that is `n`).
+                    let side = hit.side_towards(l);
+                    if !visibility.is_visible(hit, side, point.position) {
                         continue;
                     }
                     let (d, s) = p.light_term(inner, point.color, n, l, view_dir);
@@ -197,12 +203,7 @@ mod tests {
     }
 
     fn surface(point: Vec3, normal: Vec3, uv: Vec2) -> SurfaceHit {
-        SurfaceHit {
-            point,
-            point_error: Vec3::ZERO,
-            normal,
-            uv,
-        }
+        SurfaceHit::new(point, Vec3::ZERO, normal, uv)
     }
 
     #[test]
