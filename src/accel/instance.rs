@@ -69,6 +69,7 @@ impl MeshPrototype {
         let tris = &self.mesh.triangles;
         let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
         let order = bvh.make_items_contiguous();
+        self.mesh.attrs.permute(&order);
         permute_in_place(&mut self.mesh.triangles, order);
         let stats = bvh.stats();
         self.bvh = Bvh4::from_binary(&bvh);
@@ -268,28 +269,35 @@ impl Instance {
             })
     }
 
-    /// The surface record of a hit found by the instance layer, in world space.
+    /// The surface record of a hit found by the instance layer, in world space: the
+    /// object-space record (with the mesh's corner normals and UVs, if it has them) mapped
+    /// out.
     #[must_use]
     pub fn surface(&self, isect: &Intersection) -> SurfaceHit {
-        let t = &self.prototype.mesh.triangles[isect.triangle as usize];
+        let k = isect.triangle as usize;
+        let mesh = &self.prototype.mesh;
+        let t = &mesh.triangles[k];
         let (p, p_err) = t.hit_point(isect.bary);
+        let mut local = SurfaceHit::new(p, p_err, t.normal(), isect.bary);
+        if !mesh.attrs.is_empty() {
+            local = mesh.attrs.surface(t, k, isect.bary, local);
+        }
         let w = &self.to_world;
-        let point = w.point(p);
+        let point = w.point(local.point);
         // The object-space error carried through the map, the map's own rounding, and the
         // round trip back into object space (where a shadow ray is traced) and out again.
-        let carried = (w.abs_m * p_err) * (1.0 + gamma(3));
-        let own = w.point_error(p);
-        let back = self.to_object.point_error(point) + p.abs() * self.round_trip;
+        let carried = (w.abs_m * local.point_error) * (1.0 + gamma(3));
+        let own = w.point_error(local.point);
+        let back = self.to_object.point_error(point) + local.point.abs() * self.round_trip;
         let point_error = carried + own + (w.abs_m * back) * (1.0 + gamma(3));
-        let normal = (self.normals * t.normal())
-            .try_normalize()
-            .unwrap_or(Vec3::Y);
-        SurfaceHit {
-            point,
-            point_error,
-            normal,
-            uv: isect.bary,
+        let out = |n: Vec3| (self.normals * n).try_normalize().unwrap_or(Vec3::Y);
+        let normal = out(local.normal);
+        let mut hit = SurfaceHit::new(point, point_error, normal, local.uv);
+        if !mesh.attrs.is_empty() {
+            hit.shading_normal = out(local.shading_normal);
+            hit.shadow_lift = w.m * local.shadow_lift;
         }
+        hit
     }
 }
 

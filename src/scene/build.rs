@@ -397,7 +397,8 @@ impl Builder<'_> {
                 samples,
             } => {
                 let make = |c: Vec3| {
-                    RectLight::try_new(c, (*u).into(), (*v).into(), (*color).into(), *samples)
+                    let n = (samples.0, samples.1);
+                    RectLight::try_new(c, (*u).into(), (*v).into(), (*color).into(), n)
                 };
                 make(self.at(*corner))
                     .map_err(|e| make((*corner).into()).err().unwrap_or(e))
@@ -641,12 +642,22 @@ impl Builder<'_> {
             offset,
             shader,
             transform,
+            winding,
+            normals,
+            uv,
         } = o
         {
-            if let Some(placed) = self.instance(file, *scale, offset, shader, transform, path) {
+            let settings = factory::obj_attrs::MeshSettings {
+                winding: *winding,
+                normals: *normals,
+                uv: *uv,
+            };
+            if let Some(placed) =
+                self.instance(file, *scale, offset, shader, transform, settings, path)
+            {
                 return placed;
             }
-            return self.mesh(file, *scale, offset, shader, path);
+            return self.mesh(file, *scale, offset, shader, settings, path);
         }
         if let Some(placed) = self.transformed(o, path) {
             return placed;
@@ -696,6 +707,7 @@ impl Builder<'_> {
         scale: f32,
         offset: &Maybe<super::format::Vec3Def>,
         shader: &Maybe<ShaderRef>,
+        settings: factory::obj_attrs::MeshSettings,
         path: &ScenePath,
     ) -> (Option<Object>, Option<PathBuf>) {
         let (shader_id, shader_problem) = self.shader_arg(shader, &path.field("shader"));
@@ -714,6 +726,7 @@ impl Builder<'_> {
             // The mesh is placed in the rendering space: its offset moved by `-origin` in
             // f64.
             offset: offset.as_option().map(|o| self.at(*o)),
+            settings,
         };
         // Imported into the rendering space; a refusal is reported with the scene's own
         // offset (imported again with it) when that gives one too.
@@ -730,12 +743,21 @@ impl Builder<'_> {
         match imported {
             Ok(import) => {
                 let file_name = file.as_option().cloned().unwrap_or_default();
-                let counts = (
-                    import.skipped_degenerate,
-                    import.triangles,
-                    import.mesh.is_empty(),
-                );
+                let counts = (import.skipped_degenerate, import.triangles, false);
                 self.mesh_warnings(scale, &file_name, counts, path);
+                self.warn_faces_inward(&import, settings, scale, path);
+                if import.mesh.is_empty() && import.skipped_degenerate == 0 {
+                    self.findings.push(
+                        warning_at(
+                            Warning::EmptyMesh,
+                            path.field("file"),
+                            format!(
+                                "mesh has no triangles: `{file_name}` has no faces (`f` lines)"
+                            ),
+                        )
+                        .with_label("no triangles in this file"),
+                    );
+                }
                 (
                     Some(Object {
                         shape: Shape::Mesh(import.mesh),
@@ -806,6 +828,25 @@ impl Builder<'_> {
                 )
                 .with_label("no triangles in this file"),
             );
+        }
+    }
+
+    /// Warns of a closed mesh whose faces point inward, when its shader lights the two
+    /// sides differently (so the picture shows it); [`crate::geom::winding`] says when a
+    /// mesh is closed.
+    fn warn_faces_inward(
+        &mut self,
+        import: &factory::obj::ObjImport,
+        settings: factory::obj_attrs::MeshSettings,
+        scale: f32,
+        path: &ScenePath,
+    ) {
+        use crate::geom::winding;
+        if !winding::shader_tells_sides(&self.table, import.shader) {
+            return;
+        }
+        if let Some(w) = winding::inward_warning(&import.mesh.triangles, settings.winding, scale) {
+            self.findings.push(w.within(path));
         }
     }
 

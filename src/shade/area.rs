@@ -32,7 +32,9 @@ pub(super) fn area_light_terms(
     let color = light.color();
     let term = |position: Vec3, visibility: &mut _| {
         let l = unit_or_zero(position - hit.point);
-        if n.dot(l) <= 0.0 || !LightVisibility::is_visible(visibility, hit, n, position) {
+        if n.dot(l) <= 0.0
+            || !LightVisibility::is_visible(visibility, hit, hit.side_towards(l), position)
+        {
             return None;
         }
         Some(p.light_term(inner, color, n, l, view_dir))
@@ -95,12 +97,7 @@ mod tests {
     }
 
     fn hit(point: Vec3, normal: Vec3) -> SurfaceHit {
-        SurfaceHit {
-            point,
-            point_error: Vec3::ZERO,
-            normal,
-            uv: Vec2::ZERO,
-        }
+        SurfaceHit::new(point, Vec3::ZERO, normal, Vec2::ZERO)
     }
 
     #[test]

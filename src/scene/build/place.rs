@@ -31,7 +31,7 @@ type Loaded = Result<(Arc<MeshPrototype>, (usize, usize, bool)), Diagnostic>;
 #[derive(Debug, Default)]
 pub(super) struct Places {
     count: HashMap<PathBuf, usize>,
-    loaded: HashMap<PathBuf, Loaded>,
+    loaded: HashMap<(PathBuf, String), Loaded>,
 }
 
 /// The key of a file: its canonical path, or the path as joined when it cannot be had.
@@ -210,6 +210,7 @@ impl Builder<'_> {
         offset: &Maybe<Vec3Def>,
         shader: &Maybe<ShaderRef>,
         transform: &[TransformDef],
+        settings: factory::obj_attrs::MeshSettings,
         path: &ScenePath,
     ) -> Option<(Option<Object>, Option<PathBuf>)> {
         let joined = file.as_option().map(|f| self.base_dir.join(f));
@@ -228,6 +229,7 @@ impl Builder<'_> {
             shader: shader_id,
             scale,
             offset: offset.as_option().map(|o| self.at(*o)),
+            settings,
         };
         if let Err(e) = factory::obj::check_args(&args) {
             // Reported with the scene's own offset when that fails too.
@@ -260,7 +262,8 @@ impl Builder<'_> {
         let Some(resolved) = self.import_path(written, path) else {
             return Some((None, None));
         };
-        let key = key(&resolved);
+        // One mesh per file and settings (winding, normals and UVs change what is read).
+        let key = (key(&resolved), format!("{settings:?}"));
         let loaded = self.places.loaded.entry(key).or_insert_with(|| {
             let args = factory::obj::ObjArgs {
                 file: Some(resolved.clone()),
