@@ -22,8 +22,7 @@ use crate::light::{Light, PointLight};
 use crate::render::ImageSettings;
 use crate::render::camera::{Camera, RenderingSpace};
 use crate::scene::format::Vec3Def;
-use crate::shade::phong::PhongArgs;
-use crate::shade::{Checkerboard, Color, Phong, Shader, ShaderId, ShaderTable, SingleColor};
+use crate::shade::{Color, Shader, ShaderId, ShaderTable, SingleColor};
 use glam::{DVec3, Vec3};
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -523,56 +522,29 @@ impl Builder<'_> {
     }
 
     fn shader_def_at_depth(&mut self, def: &ShaderDef, path: &ScenePath) -> Option<ShaderId> {
-        let result = match def {
-            ShaderDef::SingleColor(rgb) => SingleColor::try_new((*rgb).into())
-                .map(|s| self.table.push(Shader::SingleColor(s)))
-                .map_err(|e| (e.at_path(&ScenePath::root()), None)),
-            ShaderDef::Checkerboard { even, odd, scale } => {
-                let (even, even_problem) = self.shader_arg(even, &path.field("even"));
-                let (odd, odd_problem) = self.shader_arg(odd, &path.field("odd"));
-                Checkerboard::try_new(even, odd, *scale)
-                    .map(|c| self.table.push(Shader::Checkerboard(c)))
-                    .map_err(|e| {
-                        let substitute = match e.arg() {
-                            Some("even") => even_problem,
-                            Some("odd") => odd_problem,
-                            _ => None,
-                        };
-                        (e, substitute)
-                    })
-            }
-            ShaderDef::Phong {
-                inner,
-                ambient,
-                diffuse,
-                specular,
-                shininess,
-                two_sided,
-            } => {
-                let (inner, inner_problem) = self.shader_arg(inner, &path.field("inner"));
-                let args = PhongArgs {
-                    inner,
-                    ambient: ambient.as_option().map(|a| (*a).into()),
-                    diffuse: *diffuse,
-                    specular: *specular,
-                    shininess: *shininess,
-                    two_sided: *two_sided,
-                };
-                Phong::try_new(args)
-                    .map(|p| self.table.push(Shader::Phong(p)))
-                    .map_err(|e| {
-                        let substitute = if e.arg() == Some("inner") {
-                            inner_problem
-                        } else {
-                            None
-                        };
-                        (e, substitute)
-                    })
-            }
-        };
-        match result {
-            Ok(id) => Some(id),
-            Err((e, substitute)) => {
+        // Its shader-valued fields first (each reference resolved, and a broken one's
+        // problem kept to report in place of the factory's "missing").
+        let mut fields: Vec<(&str, Option<ShaderId>, Option<Diagnostic>)> = def
+            .shader_fields()
+            .into_iter()
+            .map(|(name, r)| {
+                let (id, problem) = self.shader_arg(r, &path.field(name));
+                (name, id, problem)
+            })
+            .collect();
+        let made = def.make(&|name| {
+            fields
+                .iter()
+                .find(|(n, ..)| *n == name)
+                .and_then(|(_, id, _)| *id)
+        });
+        match made {
+            Ok(shader) => Some(self.table.push(shader)),
+            Err(e) => {
+                let substitute = e
+                    .arg()
+                    .and_then(|a| fields.iter_mut().find(|(n, ..)| *n == a))
+                    .and_then(|(_, _, problem)| problem.take());
                 let f = substitute.unwrap_or_else(|| e.within(path));
                 self.findings.push(f);
                 None

@@ -39,22 +39,15 @@ fn shader_ref(r: &ShaderRef, path: &ScenePath, out: &mut Vec<Diagnostic>) {
 }
 
 fn shader(s: &ShaderDef, path: &ScenePath, out: &mut Vec<Diagnostic>) {
-    match s {
-        ShaderDef::SingleColor(c) => color(c, path, out),
-        ShaderDef::Checkerboard { even, odd, .. } => {
-            for (field, r) in [("even", even), ("odd", odd)] {
-                if let Maybe::Present(r) = r {
-                    shader_ref(r, &path.field(field), out);
-                }
-            }
+    for (field, r) in s.shader_fields() {
+        if let Maybe::Present(r) = r {
+            shader_ref(r, &path.field(field), out);
         }
-        ShaderDef::Phong { inner, ambient, .. } => {
-            if let Maybe::Present(r) = inner {
-                shader_ref(r, &path.field("inner"), out);
-            }
-            if let Maybe::Present(a) = ambient {
-                color(a, &path.field("ambient"), out);
-            }
+    }
+    for (field, c) in s.colors() {
+        match field {
+            Some(f) => color(c, &path.field(f), out),
+            None => color(c, path, out),
         }
     }
 }

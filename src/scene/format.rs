@@ -357,6 +357,81 @@ pub enum ShaderDef {
     },
 }
 
+impl ShaderDef {
+    /// The variant name as written in the file.
+    #[must_use]
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ShaderDef::SingleColor(_) => "SingleColor",
+            ShaderDef::Checkerboard { .. } => "Checkerboard",
+            ShaderDef::Phong { .. } => "Phong",
+        }
+    }
+
+    /// Its shader-valued fields (name, value), in the order the factory checks them.
+    #[must_use]
+    pub fn shader_fields(&self) -> Vec<(&'static str, &Maybe<ShaderRef>)> {
+        match self {
+            ShaderDef::SingleColor(_) => Vec::new(),
+            ShaderDef::Checkerboard { even, odd, .. } => vec![("even", even), ("odd", odd)],
+            ShaderDef::Phong { inner, .. } => vec![("inner", inner)],
+        }
+    }
+
+    /// Its colours that were written: (field, colour); the field is `None` for a colour
+    /// that is the definition itself (`SingleColor((r, g, b))`).
+    #[must_use]
+    pub fn colors(&self) -> Vec<(Option<&'static str>, &RgbDef)> {
+        match self {
+            ShaderDef::SingleColor(c) => vec![(None, c)],
+            ShaderDef::Checkerboard { .. } => Vec::new(),
+            ShaderDef::Phong { ambient, .. } => ambient
+                .as_option()
+                .map(|a| (Some("ambient"), a))
+                .into_iter()
+                .collect(),
+        }
+    }
+
+    /// The shader this definition makes, checked by its factory in the spec's order;
+    /// `shader(field)` is the id its shader-valued field `field` resolved to (`None`:
+    /// left out, or broken). An error is about a field of the definition.
+    ///
+    /// # Errors
+    /// The first problem the shader's `try_new` finds.
+    pub fn make(
+        &self,
+        shader: &dyn Fn(&str) -> Option<crate::shade::ShaderId>,
+    ) -> Result<crate::shade::Shader, crate::diagnostic::Diagnostic> {
+        use crate::shade::{Checkerboard, Phong, Shader, SingleColor, phong::PhongArgs};
+        match self {
+            ShaderDef::SingleColor(rgb) => SingleColor::try_new((*rgb).into())
+                .map(Shader::SingleColor)
+                .map_err(|e| e.at_path(&crate::diagnostic::path::ScenePath::root())),
+            ShaderDef::Checkerboard { scale, .. } => {
+                Checkerboard::try_new(shader("even"), shader("odd"), *scale)
+                    .map(Shader::Checkerboard)
+            }
+            ShaderDef::Phong {
+                ambient,
+                diffuse,
+                specular,
+                shininess,
+                two_sided,
+                ..
+            } => Phong::try_new(PhongArgs {
+                inner: shader("inner"),
+                ambient: ambient.as_option().map(|a| (*a).into()),
+                diffuse: *diffuse,
+                specular: *specular,
+                shininess: *shininess,
+                two_sided: *two_sided,
+            })
+            .map(Shader::Phong),
+        }
+    }
+}
+
 /// An object of the scene.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
