@@ -276,7 +276,7 @@ pub fn summary_line(s: &RenderStats) -> String {
         s.height,
         s.samples,
         s.samples,
-        s.rays.primary + s.rays.shadow,
+        s.rays.total(),
         s.rays.primary,
         s.total_s
     )
@@ -298,12 +298,15 @@ fn print_stats(s: &RenderStats) {
     );
     let r = &s.rays;
     println!(
-        "rays    primary {} ({} hit), shadow {} ({} blocked), total {}",
+        "rays    primary {} ({} hit), shadow {} ({} blocked), reflection {}, refraction {}, \
+         total {}",
         r.primary,
         r.primary_hits,
         r.shadow,
         r.shadow_blocked,
-        r.primary + r.shadow
+        r.reflection,
+        r.refraction,
+        r.total()
     );
     let b = &s.bvh;
     let tree = |name: &str, t: &crate::accel::BvhStats| {

@@ -85,6 +85,27 @@ impl Sphere {
         (t >= t_min && t <= t_max).then_some(t)
     }
 
+    /// The larger root of the ray/sphere quadratic, if it is at least `t_min`: where a ray
+    /// inside the sphere leaves it. Only refractive spheres are seen from inside (the
+    /// tracer asks this for a ray it knows to be inside one); the stable form of
+    /// [`Self::intersect`].
+    #[inline]
+    #[must_use]
+    pub fn exit(&self, ray: &Ray, t_min: f32) -> Option<f32> {
+        let f = ray.origin - self.center;
+        let b = -f.dot(ray.dir);
+        let l = f + ray.dir * b;
+        let r2 = self.radius * self.radius;
+        // Inside, the discriminant is positive; rounding may make it a hair negative for a
+        // ray grazing the wall, which then leaves where it is.
+        let disc = (r2 - l.length_squared()).max(0.0);
+        let c = f.length_squared() - r2;
+        let q = b + disc.sqrt().copysign(b);
+        let (r0, r1) = if q == 0.0 { (0.0, 0.0) } else { (c / q, q) };
+        let t = r0.max(r1);
+        (t >= t_min).then_some(t)
+    }
+
     /// The textbook quadratic of the assignment: `b = 2 d.(p-c)`, `k = (p-c)^2 - r^2`,
     /// `t = (-b - sqrt(b^2 - 4k)) / 2`. Kept to measure what the stable form buys.
     #[inline]

@@ -113,10 +113,15 @@ pub fn render_region(
     region
         .check_within(scene.image.width, scene.image.height)
         .map_err(|message| RenderError::Region { message })?;
-    crate::with_kernel!(options.numerics, K => render_with::<K>(scene, accel, options, region))
+    let secondary = tracer::needs_secondary(scene);
+    crate::with_kernel!(options.numerics, K => if secondary {
+        render_with::<K, true>(scene, accel, options, region)
+    } else {
+        render_with::<K, false>(scene, accel, options, region)
+    })
 }
 
-fn render_with<K: Kernel>(
+fn render_with<K: Kernel, const SECONDARY: bool>(
     scene: &Scene,
     accel: &Accel,
     options: &RenderOptions,
@@ -133,7 +138,7 @@ fn render_with<K: Kernel>(
     let (width, height) = (region.width(), region.height());
     let (x0, y0) = (region.x0, region.y0);
     let encoder = image::Encoder::new(scene.image.transfer);
-    let tracer = Tracer::<K>::new(scene, accel);
+    let tracer = Tracer::<K, SECONDARY>::new(scene, accel);
     let progress = progress::Progress::new(options.progress, height);
     let row_bytes = width as usize * 3;
     let mut pixels = vec![0u8; row_bytes * height as usize];

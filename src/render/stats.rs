@@ -15,6 +15,18 @@ pub struct RayCounts {
     pub shadow: u64,
     /// Shadow rays that found a blocker.
     pub shadow_blocked: u64,
+    /// Reflection rays (mirrors, and glass's reflected part).
+    pub reflection: u64,
+    /// Refraction rays (glass's transmitted part).
+    pub refraction: u64,
+}
+
+impl RayCounts {
+    /// Every ray cast: primary, shadow, reflection and refraction.
+    #[must_use]
+    pub fn total(&self) -> u64 {
+        self.primary + self.shadow + self.reflection + self.refraction
+    }
 }
 
 impl AddAssign for RayCounts {
@@ -23,6 +35,8 @@ impl AddAssign for RayCounts {
         self.primary_hits += o.primary_hits;
         self.shadow += o.shadow;
         self.shadow_blocked += o.shadow_blocked;
+        self.reflection += o.reflection;
+        self.refraction += o.refraction;
     }
 }
 

@@ -4,24 +4,43 @@
 //! only if the hit object's shader reads one. Shadow rays are cast only when a shader asks
 //! (Phong, for lights in front of the surface), leave the surface through
 //! [`offset_ray_origin`], and stop at the first blocker.
+//!
+//! Secondary rays (mirrors, glass) exist only in the tracer compiled with
+//! `SECONDARY = true`, which [`super::render`] picks when the scene's effect plan calls for
+//! them: a scene without mirrors or glass runs a tracer with no generation count and no
+//! medium to track. A spawned ray is one generation deeper than the ray that hit (camera
+//! rays are generation 0); one beyond the scene's ray depth is black and not cast.
+//!
+//! Spheres are seen only from outside (contracts.md), except refractive ones: a ray that
+//! refracted into such a sphere (or a camera inside one) is inside it, and finds its way
+//! out through the sphere's far side. Glass is modelled in air: entering or leaving is read
+//! from the side of the surface's normal, so nested or touching glass objects are not.
 
 use super::sampler::Sampler;
 use super::stats::RayCounts;
 use crate::accel::{Accel, Scratch};
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::{EPS, offset_ray_origin};
-use crate::geom::{Ray, Shape, SurfaceHit};
+use crate::geom::{Intersection, Ray, Shape, SurfaceHit};
 use crate::scene::Scene;
-use crate::shade::{Color, LightVisibility};
-use glam::Vec3;
+use crate::shade::{Color, LightVisibility, Spawn};
+use glam::{Vec2, Vec3};
 
-/// Traces rays through a built scene, with the numerical methods of kernel `K`.
+/// The ray depth of the original: its `Trace.spawn` returned black beyond generation 4.
+pub const DEFAULT_RAY_DEPTH: u32 = 4;
+
+/// Traces rays through a built scene, with the numerical methods of kernel `K`; with
+/// `SECONDARY`, also the reflection and refraction rays of mirrors and glass.
 #[derive(Debug)]
-pub struct Tracer<'a, K: Kernel> {
+pub struct Tracer<'a, K: Kernel, const SECONDARY: bool = false> {
     scene: &'a Scene,
     accel: &'a Accel,
     sampler: Sampler,
     adaptive: Option<super::Adaptive>,
+    /// The deepest generation traced.
+    ray_depth: u32,
+    /// The refractive sphere the camera is inside, if any.
+    eye_inside: Option<u32>,
     kernel: std::marker::PhantomData<K>,
 }
 
@@ -31,11 +50,29 @@ pub struct Tracer<'a, K: Kernel> {
 /// EPS of its eye and renders the same.)
 pub const T_MIN_PRIMARY: f32 = f32::MIN_POSITIVE;
 
-impl<'a, K: Kernel> Tracer<'a, K> {
+/// Where a ray is in the tree of rays of one camera ray.
+#[derive(Debug, Clone, Copy)]
+struct RayState {
+    /// Camera rays are 0; each spawned ray one more than its parent.
+    generation: u32,
+    /// The refractive sphere (object index) the ray travels inside, if any.
+    inside: Option<u32>,
+}
+
+impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
     /// A tracer for `scene` with its acceleration structure.
+    ///
+    /// # Panics
+    /// If the scene spawns secondary rays and this tracer is not `SECONDARY` (it would
+    /// render mirrors and glass black): use [`super::render`], which picks the tracer.
     #[must_use]
     pub fn new(scene: &'a Scene, accel: &'a Accel) -> Self {
+        assert!(
+            SECONDARY || !needs_secondary(scene),
+            "the scene has mirrors or glass: trace it with Tracer::<K, true>"
+        );
         let img = &scene.image;
+        let eye = scene.camera.position();
         Self {
             scene,
             accel,
@@ -47,6 +84,12 @@ impl<'a, K: Kernel> Tracer<'a, K> {
                 img.pattern,
             ),
             adaptive: img.adaptive,
+            ray_depth: DEFAULT_RAY_DEPTH,
+            eye_inside: if SECONDARY {
+                refractive_sphere_around(scene, eye)
+            } else {
+                None
+            },
             kernel: std::marker::PhantomData,
         }
     }
@@ -73,46 +116,117 @@ impl<'a, K: Kernel> Tracer<'a, K> {
     #[inline]
     pub fn trace(&self, ray: &Ray, counts: &mut RayCounts, scratch: &mut Scratch) -> Color {
         counts.primary += 1;
-        let objects = &self.scene.objects;
-        let Some(isect) =
-            self.accel
-                .intersect::<K>(objects, ray, T_MIN_PRIMARY, f32::INFINITY, scratch)
-        else {
+        let camera = RayState {
+            generation: 0,
+            inside: self.eye_inside,
+        };
+        let Some(isect) = self.nearest(ray, T_MIN_PRIMARY, camera.inside, scratch) else {
             return self.scene.background;
         };
         counts.primary_hits += 1;
+        self.shade(&isect, ray, camera, counts, scratch)
+    }
+
+    /// The nearest hit along `ray` beyond `t_min`; inside a refractive sphere, its far
+    /// side if nothing inside is nearer.
+    #[inline(always)]
+    fn nearest(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        inside: Option<u32>,
+        scratch: &mut Scratch,
+    ) -> Option<Intersection> {
+        let objects = &self.scene.objects;
+        let exit = if SECONDARY {
+            inside.and_then(|i| match &objects[i as usize].shape {
+                Shape::Sphere(s) => s.exit(ray, t_min).map(|t| Intersection {
+                    t,
+                    object: i,
+                    triangle: 0,
+                    bary: Vec2::ZERO,
+                }),
+                _ => None,
+            })
+        } else {
+            None
+        };
+        let t_max = exit.map_or(f32::INFINITY, |e| e.t);
+        self.accel
+            .intersect::<K>(objects, ray, t_min, t_max, scratch)
+            .or(exit)
+    }
+
+    /// The colour at hit `isect` of `ray`.
+    #[inline(always)]
+    fn shade(
+        &self,
+        isect: &Intersection,
+        ray: &Ray,
+        state: RayState,
+        counts: &mut RayCounts,
+        scratch: &mut Scratch,
+    ) -> Color {
+        let objects = &self.scene.objects;
         let object = &objects[isect.object as usize];
         let needs = self.scene.shaders.needs(object.shader);
-        let hit = object.shape.surface(&isect, ray, needs.uv);
-        let on_triangle = matches!(object.shape, Shape::Triangle(_) | Shape::Mesh(_));
-        let mut shadows = ShadowRays {
+        let hit = object.shape.surface(isect, ray, needs.uv);
+        let mut rays = Rays {
             tracer: self,
             counts,
             scratch,
-            on_triangle,
+            object: isect.object,
+            on_triangle: matches!(object.shape, Shape::Triangle(_) | Shape::Mesh(_)),
+            state,
         };
-        self.scene.shaders.shade(
-            object.shader,
-            &hit,
-            ray.dir,
-            &self.scene.lights,
-            &mut shadows,
-        )
+        self.scene
+            .shaders
+            .shade(object.shader, &hit, ray.dir, &self.scene.lights, &mut rays)
     }
 }
 
-/// Casts shadow rays for the shaders, counting them.
-struct ShadowRays<'t, 'a, K: Kernel> {
-    tracer: &'t Tracer<'a, K>,
+/// Whether some object's shader spawns reflection or refraction rays.
+#[must_use]
+pub fn needs_secondary(scene: &Scene) -> bool {
+    scene
+        .objects
+        .iter()
+        .any(|o| scene.shaders.needs(o.shader).spawns())
+}
+
+/// The first refractive sphere that holds `p` strictly inside.
+fn refractive_sphere_around(scene: &Scene, p: Vec3) -> Option<u32> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .find_map(|(i, o)| match &o.shape {
+            Shape::Sphere(s)
+                if scene.shaders.needs(o.shader).refractions > 0
+                    && (p - s.center()).length() < s.radius() =>
+            {
+                u32::try_from(i).ok()
+            }
+            _ => None,
+        })
+}
+
+/// Casts the shadow and secondary rays of the shaders at one hit, counting them.
+struct Rays<'t, 'a, K: Kernel, const SECONDARY: bool> {
+    tracer: &'t Tracer<'a, K, SECONDARY>,
     counts: &'t mut RayCounts,
     scratch: &'t mut Scratch,
+    /// The object hit.
+    object: u32,
+    /// Whether it is a triangle (the naive shadow offset moves along its normal).
     on_triangle: bool,
+    state: RayState,
 }
 
 /// The original's shadow-ray offset: triangle hit points moved 1e-4 along the normal.
 pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
 
-impl<K: Kernel> LightVisibility for ShadowRays<'_, '_, K> {
+impl<K: Kernel, const SECONDARY: bool> LightVisibility for Rays<'_, '_, K, SECONDARY> {
     #[inline]
     fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool {
         self.counts.shadow += 1;
@@ -143,5 +257,47 @@ impl<K: Kernel> LightVisibility for ShadowRays<'_, '_, K> {
             self.counts.shadow_blocked += 1;
         }
         !blocked
+    }
+
+    #[inline]
+    fn spawn(&mut self, hit: &SurfaceHit, dir: Vec3, kind: Spawn) -> Color {
+        if !SECONDARY {
+            return Color::BLACK;
+        }
+        let generation = self.state.generation + 1;
+        if generation > self.tracer.ray_depth {
+            return Color::BLACK;
+        }
+        let is_sphere = matches!(
+            self.tracer.scene.objects[self.object as usize].shape,
+            Shape::Sphere(_)
+        );
+        let inside = match kind {
+            Spawn::Reflection => {
+                self.counts.reflection += 1;
+                self.state.inside
+            }
+            Spawn::Refraction { entering } => {
+                self.counts.refraction += 1;
+                (entering && is_sphere).then_some(self.object)
+            }
+        };
+        let (origin, t_min) = if K::NUMERICS.error_bound_offsets {
+            // Past the hit point's error bound on the side the ray leaves to: the
+            // surface cannot be hit again at t > 0.
+            let origin = offset_ray_origin(hit.point, hit.point_error, hit.normal, dir);
+            (origin, f32::MIN_POSITIVE)
+        } else {
+            // The original's rule for rays leaving a surface: t >= EPS.
+            (hit.point, EPS)
+        };
+        let ray = Ray::new(origin, dir);
+        let state = RayState { generation, inside };
+        match self.tracer.nearest(&ray, t_min, inside, self.scratch) {
+            Some(isect) => self
+                .tracer
+                .shade(&isect, &ray, state, self.counts, self.scratch),
+            None => self.tracer.scene.background,
+        }
     }
 }

@@ -355,6 +355,17 @@ pub enum ShaderDef {
         #[serde(default)]
         two_sided: bool,
     },
+    /// A mirror: `(1 - reflectance) * inner + reflectance * (the colour seen along the
+    /// mirror direction)`, per channel. The reflected ray is one generation deeper than the
+    /// ray that hit (see `image.ray_depth`).
+    Mirror {
+        /// The shader of the part that is not reflected.
+        #[serde(default)]
+        inner: Maybe<ShaderRef>,
+        /// The share reflected, per channel, each from 0 to 1: `(1, 1, 1)` is a perfect
+        /// mirror. Not clamped: a channel outside 0..1 is an error.
+        reflectance: RgbDef,
+    },
 }
 
 impl ShaderDef {
@@ -365,6 +376,7 @@ impl ShaderDef {
             ShaderDef::SingleColor(_) => "SingleColor",
             ShaderDef::Checkerboard { .. } => "Checkerboard",
             ShaderDef::Phong { .. } => "Phong",
+            ShaderDef::Mirror { .. } => "Mirror",
         }
     }
 
@@ -374,7 +386,9 @@ impl ShaderDef {
         match self {
             ShaderDef::SingleColor(_) => Vec::new(),
             ShaderDef::Checkerboard { even, odd, .. } => vec![("even", even), ("odd", odd)],
-            ShaderDef::Phong { inner, .. } => vec![("inner", inner)],
+            ShaderDef::Phong { inner, .. } | ShaderDef::Mirror { inner, .. } => {
+                vec![("inner", inner)]
+            }
         }
     }
 
@@ -384,7 +398,7 @@ impl ShaderDef {
     pub fn colors(&self) -> Vec<(Option<&'static str>, &RgbDef)> {
         match self {
             ShaderDef::SingleColor(c) => vec![(None, c)],
-            ShaderDef::Checkerboard { .. } => Vec::new(),
+            ShaderDef::Checkerboard { .. } | ShaderDef::Mirror { .. } => Vec::new(),
             ShaderDef::Phong { ambient, .. } => ambient
                 .as_option()
                 .map(|a| (Some("ambient"), a))
@@ -403,7 +417,7 @@ impl ShaderDef {
         &self,
         shader: &dyn Fn(&str) -> Option<crate::shade::ShaderId>,
     ) -> Result<crate::shade::Shader, crate::diagnostic::Diagnostic> {
-        use crate::shade::{Checkerboard, Phong, Shader, SingleColor, phong::PhongArgs};
+        use crate::shade::{Checkerboard, Mirror, Phong, Shader, SingleColor, phong::PhongArgs};
         match self {
             ShaderDef::SingleColor(rgb) => SingleColor::try_new((*rgb).into())
                 .map(Shader::SingleColor)
@@ -428,6 +442,9 @@ impl ShaderDef {
                 two_sided: *two_sided,
             })
             .map(Shader::Phong),
+            ShaderDef::Mirror { reflectance, .. } => {
+                Mirror::try_new(shader("inner"), (*reflectance).into()).map(Shader::Mirror)
+            }
         }
     }
 }
@@ -614,7 +631,7 @@ mod tests {
         );
         assert_eq!(
             names_of::<ShaderDef>(),
-            ["SingleColor", "Checkerboard", "Phong"]
+            ["SingleColor", "Checkerboard", "Phong", "Mirror"]
         );
         assert!(names_of::<ObjectDef>().contains(&"PlaneThrough"));
         assert_eq!(names_of::<LightDef>(), ["Point"]);

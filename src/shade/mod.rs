@@ -8,11 +8,13 @@
 
 pub(crate) mod checkerboard;
 pub(crate) mod color;
+pub(crate) mod mirror;
 pub(crate) mod phong;
 pub(crate) mod single;
 
 pub use checkerboard::Checkerboard;
 pub use color::Color;
+pub use mirror::Mirror;
 pub use phong::Phong;
 pub use single::SingleColor;
 
@@ -33,33 +35,73 @@ pub enum Shader {
     Checkerboard(Checkerboard),
     /// Phong lighting over an inner shader.
     Phong(Phong),
+    /// An inner shader mixed with the colour seen in the mirror direction.
+    Mirror(Mirror),
 }
 
-/// What a shader reads from the hit and the scene.
+/// What a shader reads from the hit and the scene, and the most rays it casts at one hit.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Needs {
     /// It reads the hit's UV.
     pub uv: bool,
     /// It asks whether lights reach the hit (casts shadow rays).
     pub lights: bool,
+    /// The most times one hit runs over the lights (a Phong inside a Phong: 2).
+    pub light_passes: u32,
+    /// The most reflection rays one hit spawns.
+    pub reflections: u32,
+    /// The most refraction rays one hit spawns.
+    pub refractions: u32,
 }
 
 impl Needs {
-    /// What either of two shaders needs.
+    /// What either of two shaders needs (a checkerboard picks one of them at each hit).
     #[must_use]
     pub fn union(self, other: Needs) -> Needs {
         Needs {
             uv: self.uv || other.uv,
             lights: self.lights || other.lights,
+            light_passes: self.light_passes.max(other.light_passes),
+            reflections: self.reflections.max(other.reflections),
+            refractions: self.refractions.max(other.refractions),
         }
+    }
+
+    /// Whether a hit may spawn reflection or refraction rays.
+    #[must_use]
+    pub fn spawns(self) -> bool {
+        self.reflections + self.refractions > 0
     }
 }
 
+/// What kind of secondary ray a shader asks the tracer for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spawn {
+    /// Along the mirror direction, on the side of the surface the viewing ray came from.
+    Reflection,
+    /// Through the surface; `entering` when it goes to the side the normal points away
+    /// from (into a closed object).
+    Refraction {
+        /// Into the object (true) or out of it.
+        entering: bool,
+    },
+}
+
 /// Answers whether a light reaches a surface point: the tracer casts the shadow ray.
+///
+/// It also casts the secondary rays of mirrors and glass ([`Self::spawn`]).
 pub trait LightVisibility {
     /// Whether nothing lies between `hit` and `light_position`. `normal` is the side of
     /// the surface the light is on.
     fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool;
+
+    /// The colour seen from `hit` along the unit direction `dir` (a ray of kind `kind`):
+    /// black when the ray would be beyond the scene's ray depth. The default, for callers
+    /// that trace no secondary rays, is black.
+    fn spawn(&mut self, hit: &SurfaceHit, dir: Vec3, kind: Spawn) -> Color {
+        let _ = (hit, dir, kind);
+        Color::BLACK
+    }
 }
 
 /// All shaders of a scene, with what each needs.
@@ -86,15 +128,25 @@ impl ShaderTable {
             Shader::SingleColor(_) => Needs::default(),
             Shader::Checkerboard(c) => Needs {
                 uv: true,
-                lights: false,
+                ..Needs::default()
             }
             .union(self.needs(c.even))
             .union(self.needs(c.odd)),
-            Shader::Phong(p) => Needs {
-                uv: false,
-                lights: true,
+            Shader::Phong(p) => {
+                let inner = self.needs(p.inner);
+                Needs {
+                    lights: true,
+                    light_passes: inner.light_passes + 1,
+                    ..inner
+                }
             }
-            .union(self.needs(p.inner)),
+            Shader::Mirror(m) => {
+                let inner = self.needs(m.inner);
+                Needs {
+                    reflections: inner.reflections + 1,
+                    ..inner
+                }
+            }
         };
         let id = ShaderId(u32::try_from(self.shaders.len()).expect("fewer than 2^32 shaders"));
         self.shaders.push(shader);
@@ -161,6 +213,12 @@ impl ShaderTable {
                 }
                 p.ambient + diffuse + specular
             }
+            Shader::Mirror(m) => {
+                let inner = self.shade(m.inner, hit, view_dir, lights, visibility);
+                let dir = mirror::reflect(view_dir, hit.normal);
+                let reflected = visibility.spawn(hit, dir, Spawn::Reflection);
+                m.mix(inner, reflected)
+            }
         }
     }
 }
@@ -224,7 +282,7 @@ mod tests {
             t.needs(c),
             Needs {
                 uv: true,
-                lights: false
+                ..Needs::default()
             }
         );
     }
@@ -346,8 +404,9 @@ mod tests {
         assert_eq!(
             t.needs(p),
             Needs {
-                uv: false,
-                lights: true
+                lights: true,
+                light_passes: 1,
+                ..Needs::default()
             }
         );
     }
