@@ -155,3 +155,150 @@ fn mirrors_give_the_same_bytes_on_one_two_and_three_threads() {
     }
     assert!(one.counts.reflection > 0);
 }
+
+// ---------------------------------------------------------------------------------------
+// Glass.
+
+/// A glass sphere of index `n` at the origin, radius 1, and a tiny white target at
+/// `target`; the camera at z = -5, black sky.
+fn glass_sphere(n: f32, target: Vec3) -> String {
+    format!(
+        r#"Scene(
+    camera: (position: (0, 0, -5), look_at: (0, 0, 0), up: (0, 1, 0), distance: 1, width: 1, height: 1),
+    image: (width: 8, height: 8),
+    shaders: {{ "glass": Dielectric(ior: {n:?}), "white": SingleColor((1, 1, 1)) }},
+    objects: [
+        Sphere(center: (0, 0, 0), radius: 1, shader: "glass"),
+        Sphere(center: ({:?}, {:?}, {:?}), radius: 0.01, shader: "white"),
+    ],
+)"#,
+        target.x, target.y, target.z
+    )
+}
+
+#[test]
+fn a_ray_through_the_centre_leaves_undeviated_losing_the_normal_reflectance_twice() {
+    for n in [1.33f32, 1.5, 2.42] {
+        let (scene, accel) = world(&glass_sphere(n, Vec3::new(0.0, 0.0, 5.0)));
+        let (c, counts) = trace(&scene, &accel, Vec3::new(0.0, 0.0, -5.0), Vec3::Z);
+        // Through both walls at normal incidence: (1 - F)^2 of the white target, F the
+        // textbook ((n - 1) / (n + 1))^2. Of the light reflected inside, the part that
+        // bounces twice (F^2) reaches the target at generation 4, the default ray depth;
+        // every other reflected path ends in the black sky or beyond the depth.
+        let f = ((f64::from(n) - 1.0) / (f64::from(n) + 1.0)).powi(2);
+        let want = (1.0 - f).powi(2) * (1.0 + f * f);
+        for ch in c.to_vec().to_array() {
+            assert!(
+                (f64::from(ch) - want).abs() < 1e-5,
+                "n {n}: {c:?} vs {want}"
+            );
+        }
+        assert!(
+            counts.refraction >= 2 && counts.reflection >= 2,
+            "{counts:?}"
+        );
+        // Moved off the axis by 0.05, the ray bends towards it and misses the target.
+        let (off, _) = trace(&scene, &accel, Vec3::new(0.05, 0.0, -5.0), Vec3::Z);
+        assert_eq!(off, Color::BLACK, "n {n}");
+    }
+}
+
+#[test]
+fn inside_glass_beyond_the_critical_angle_every_reflection_is_total() {
+    // The camera inside a glass sphere (seen from inside because it is refractive), looking
+    // at the wall at sin(i) = 0.9 > 1/1.5: the ray circles by total internal reflection,
+    // never refracts, and ends black when the ray depth runs out.
+    for depth in [0, 1, 4, 7] {
+        let text = glass_sphere(1.5, Vec3::new(0.0, 0.0, 50.0))
+            .replace("position: (0, 0, -5)", "position: (0.9, 0, 0)")
+            .replace("height: 8)", &format!("height: 8, ray_depth: {depth})"));
+        let (scene, accel) = world(&text);
+        let (c, counts) = trace(&scene, &accel, Vec3::new(0.9, 0.0, 0.0), Vec3::Z);
+        assert_eq!(c, Color::BLACK);
+        assert_eq!(
+            (counts.reflection, counts.refraction),
+            (depth, 0),
+            "depth {depth}"
+        );
+        assert_eq!(counts.primary_hits, 1);
+    }
+    // Below the critical angle the same camera sees out.
+    let text = glass_sphere(1.5, Vec3::new(0.0, 0.0, 50.0))
+        .replace("position: (0, 0, -5)", "position: (0.5, 0, 0)");
+    let (scene, accel) = world(&text);
+    let (_, counts) = trace(&scene, &accel, Vec3::new(0.5, 0.0, 0.0), Vec3::Z);
+    assert!(counts.refraction >= 1);
+}
+
+#[test]
+fn a_slab_shifts_a_ray_parallel_to_itself_by_the_analytic_offset() {
+    // A slab of glass 1 thick between z = 0 and z = 1 (two planes, normals out).
+    let (n, thick, theta) = (1.5f64, 1.0f64, 30f64.to_radians());
+    let d = DVec3::new(theta.sin(), 0.0, theta.cos());
+    let o = DVec3::new(0.0, 0.0, -5.0);
+    let theta_r = (theta.sin() / n).asin();
+    // pbrt and every optics text: the lateral shift of a parallel slab.
+    let shift = thick * (theta - theta_r).sin() / theta_r.cos();
+    // The undeviated line at distance 10 from the eye, moved by `shift` perpendicular to
+    // the ray, in the plane of incidence, to the side the refracted ray bends to (-x).
+    let perp = DVec3::new(-d.z, 0.0, d.x);
+    let at = o + d * 10.0 + perp * shift;
+    let target = |p: DVec3| {
+        format!(
+            r#"Scene(
+    camera: (position: (0, 0, -5), look_at: (0, 0, 0), up: (0, 1, 0), distance: 1, width: 1, height: 1),
+    image: (width: 8, height: 8),
+    shaders: {{ "glass": Dielectric(ior: 1.5), "white": SingleColor((1, 1, 1)) }},
+    objects: [
+        Plane(normal: (0, 0, -1), point: (0, 0, 0), shader: "glass"),
+        Plane(normal: (0, 0, 1), point: (0, 0, 1), shader: "glass"),
+        Sphere(center: ({:?}, {:?}, {:?}), radius: 0.002, shader: "white"),
+    ],
+)"#,
+            p.x, p.y, p.z
+        )
+    };
+    let (scene, accel) = world(&target(at));
+    let (c, counts) = trace(&scene, &accel, o.as_vec3(), d.as_vec3());
+    // Fresnel at entry and exit are equal for a slab: the target shows (1 - F)^2.
+    let cos_i = theta.cos();
+    let cos_t = theta_r.cos();
+    let eta = 1.0 / n;
+    let rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    let f = 0.5 * (rs * rs + rp * rp);
+    assert!(
+        (f64::from(c.r()) - (1.0 - f).powi(2)).abs() < 1e-4,
+        "{c:?} vs {}",
+        (1.0 - f).powi(2)
+    );
+    assert!(counts.refraction >= 2);
+    // Not shifted (or shifted by half), the ray misses a target of radius 0.002.
+    for wrong in [o + d * 10.0, o + d * 10.0 + perp * (shift * 0.5)] {
+        let (scene, accel) = world(&target(wrong));
+        let (c, _) = trace(&scene, &accel, o.as_vec3(), d.as_vec3());
+        assert_eq!(c, Color::BLACK);
+    }
+}
+
+#[test]
+fn glass_gives_the_same_bytes_on_one_two_and_three_threads() {
+    for name in ["glass-sphere", "glass-bunny"] {
+        let path = root().join(format!("scenes/effects/{name}.ron"));
+        let text = std::fs::read_to_string(&path)
+            .unwrap()
+            .replace("width: 320, height: 240", "width: 64, height: 48")
+            .replace("../../models/", "models/");
+        let (scene, accel) = world(&text);
+        let one = render(&scene, &accel, 1);
+        for threads in [2, 3] {
+            let other = render(&scene, &accel, threads);
+            assert_eq!(
+                one.image.pixels, other.image.pixels,
+                "{name}, {threads} threads"
+            );
+            assert_eq!(one.counts, other.counts, "{name}, {threads} threads");
+        }
+        assert!(one.counts.refraction > 0);
+    }
+}

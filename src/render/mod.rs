@@ -24,7 +24,7 @@ pub use image::{RgbImage, Transfer};
 pub use region::{Region, TileSpec};
 pub use sampler::SamplePattern;
 pub use stats::{PhaseTimes, RayCounts};
-pub use tracer::Tracer;
+pub use tracer::{Tracer, secondary_origin};
 
 use crate::accel::{Accel, Scratch};
 use crate::geom::numerics::{Kernel, Numerics};

@@ -29,6 +29,30 @@ use glam::{Vec2, Vec3};
 /// The ray depth of the original: its `Trace.spawn` returned black beyond generation 4.
 pub const DEFAULT_RAY_DEPTH: u32 = 4;
 
+/// The deepest ray depth a scene may ask for: shading recurses once per generation, and a
+/// glass object doubles the rays with each one.
+pub const MAX_RAY_DEPTH: u32 = 32;
+
+/// The scene's `image.ray_depth`, checked.
+///
+/// # Errors
+/// Unsupported, about `ray_depth`, above [`MAX_RAY_DEPTH`].
+pub fn check_ray_depth(depth: u32) -> Result<u32, crate::diagnostic::Diagnostic> {
+    if depth > MAX_RAY_DEPTH {
+        return Err(crate::diagnostic::Diagnostic::about(
+            crate::error::ErrorKind::Unsupported,
+            "ray_depth",
+            format!("the ray depth must be at most {MAX_RAY_DEPTH}, found {depth}"),
+        )
+        .with_label(format!("more than {MAX_RAY_DEPTH}"))
+        .with_help(
+            "each generation of mirror and glass rays is traced recursively; 4 is the \
+             original's depth",
+        ));
+    }
+    Ok(depth)
+}
+
 /// Traces rays through a built scene, with the numerical methods of kernel `K`; with
 /// `SECONDARY`, also the reflection and refraction rays of mirrors and glass.
 #[derive(Debug)]
@@ -84,7 +108,7 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
                 img.pattern,
             ),
             adaptive: img.adaptive,
-            ray_depth: DEFAULT_RAY_DEPTH,
+            ray_depth: scene.ray_depth,
             eye_inside: if SECONDARY {
                 refractive_sphere_around(scene, eye)
             } else {
@@ -185,6 +209,21 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
     }
 }
 
+/// The origin and the least distance of a reflection or refraction ray leaving `hit` along
+/// `dir`, with the numerics of kernel `K`: robust, past the hit point's error bound on the
+/// side the ray leaves to (the surface cannot be hit again at t > 0, at any scale); naive,
+/// the hit point itself and the original's `t >= EPS`.
+#[inline]
+#[must_use]
+pub fn secondary_origin<K: Kernel>(hit: &SurfaceHit, dir: Vec3) -> (Vec3, f32) {
+    if K::NUMERICS.error_bound_offsets {
+        let origin = offset_ray_origin(hit.point, hit.point_error, hit.normal, dir);
+        (origin, f32::MIN_POSITIVE)
+    } else {
+        (hit.point, EPS)
+    }
+}
+
 /// Whether some object's shader spawns reflection or refraction rays.
 #[must_use]
 pub fn needs_secondary(scene: &Scene) -> bool {
@@ -282,15 +321,7 @@ impl<K: Kernel, const SECONDARY: bool> LightVisibility for Rays<'_, '_, K, SECON
                 (entering && is_sphere).then_some(self.object)
             }
         };
-        let (origin, t_min) = if K::NUMERICS.error_bound_offsets {
-            // Past the hit point's error bound on the side the ray leaves to: the
-            // surface cannot be hit again at t > 0.
-            let origin = offset_ray_origin(hit.point, hit.point_error, hit.normal, dir);
-            (origin, f32::MIN_POSITIVE)
-        } else {
-            // The original's rule for rays leaving a surface: t >= EPS.
-            (hit.point, EPS)
-        };
+        let (origin, t_min) = secondary_origin::<K>(hit, dir);
         let ray = Ray::new(origin, dir);
         let state = RayState { generation, inside };
         match self.tracer.nearest(&ray, t_min, inside, self.scratch) {

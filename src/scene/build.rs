@@ -280,6 +280,7 @@ pub(crate) fn build_full(
         (Some(camera), Some(image), Some(background), false) => Some(Scene {
             camera,
             image,
+            ray_depth: def.image.ray_depth,
             background,
             lights: lights.into_iter().map(|(l, _)| l).collect(),
             shaders: b.table,
@@ -351,6 +352,9 @@ impl Builder<'_> {
                     .ok()?,
             );
         }
+        crate::render::tracer::check_ray_depth(i.ray_depth)
+            .map_err(|e| self.report(e, path))
+            .ok()?;
         Some(image)
     }
 
@@ -917,6 +921,7 @@ mod tests {
                 pattern: Default::default(),
                 transfer: Default::default(),
                 adaptive: None,
+                ray_depth: 4,
             },
             background: RgbDef(0.0, 0.0, 0.0),
             lights: Vec::new(),

@@ -266,6 +266,16 @@ pub struct ImageDef {
     /// Example: `adaptive: Some((threshold: 0.1, depth: 2))`.
     #[serde(default)]
     pub adaptive: Option<AdaptiveDef>,
+    /// The deepest generation of rays traced for mirrors and glass: camera rays are
+    /// generation 0, each reflection or refraction one more, and a ray beyond this
+    /// generation is black and not cast (0: no secondary rays). At most 32. Default: 4, the
+    /// original's (its `Trace.spawn` returned black beyond generation 4).
+    #[serde(default = "default_ray_depth")]
+    pub ray_depth: u32,
+}
+
+fn default_ray_depth() -> u32 {
+    crate::render::tracer::DEFAULT_RAY_DEPTH
 }
 
 /// Adaptive supersampling (README, "What accuracy costs in time").
@@ -366,6 +376,21 @@ pub enum ShaderDef {
         /// mirror. Not clamped: a channel outside 0..1 is an error.
         reflectance: RgbDef,
     },
+    /// Glass, in air: Snell's law, the exact Fresnel reflectance, total internal reflection.
+    /// A ray meeting the side the surface's normal points to enters, one from the other side
+    /// leaves (closed meshes need outward normals). Spheres with this shader are seen from
+    /// inside too; other spheres only from outside, as in the original.
+    Dielectric {
+        /// The index of refraction (finite, > 0): glass about 1.5, water 1.33.
+        ior: f32,
+        /// Multiplies the light let through at each crossing. Default: `(1, 1, 1)`.
+        #[serde(default = "white")]
+        tint: RgbDef,
+    },
+}
+
+fn white() -> RgbDef {
+    RgbDef(1.0, 1.0, 1.0)
 }
 
 impl ShaderDef {
@@ -377,6 +402,7 @@ impl ShaderDef {
             ShaderDef::Checkerboard { .. } => "Checkerboard",
             ShaderDef::Phong { .. } => "Phong",
             ShaderDef::Mirror { .. } => "Mirror",
+            ShaderDef::Dielectric { .. } => "Dielectric",
         }
     }
 
@@ -384,7 +410,7 @@ impl ShaderDef {
     #[must_use]
     pub fn shader_fields(&self) -> Vec<(&'static str, &Maybe<ShaderRef>)> {
         match self {
-            ShaderDef::SingleColor(_) => Vec::new(),
+            ShaderDef::SingleColor(_) | ShaderDef::Dielectric { .. } => Vec::new(),
             ShaderDef::Checkerboard { even, odd, .. } => vec![("even", even), ("odd", odd)],
             ShaderDef::Phong { inner, .. } | ShaderDef::Mirror { inner, .. } => {
                 vec![("inner", inner)]
@@ -399,6 +425,7 @@ impl ShaderDef {
         match self {
             ShaderDef::SingleColor(c) => vec![(None, c)],
             ShaderDef::Checkerboard { .. } | ShaderDef::Mirror { .. } => Vec::new(),
+            ShaderDef::Dielectric { tint, .. } => vec![(Some("tint"), tint)],
             ShaderDef::Phong { ambient, .. } => ambient
                 .as_option()
                 .map(|a| (Some("ambient"), a))
@@ -417,7 +444,9 @@ impl ShaderDef {
         &self,
         shader: &dyn Fn(&str) -> Option<crate::shade::ShaderId>,
     ) -> Result<crate::shade::Shader, crate::diagnostic::Diagnostic> {
-        use crate::shade::{Checkerboard, Mirror, Phong, Shader, SingleColor, phong::PhongArgs};
+        use crate::shade::{
+            Checkerboard, Dielectric, Mirror, Phong, Shader, SingleColor, phong::PhongArgs,
+        };
         match self {
             ShaderDef::SingleColor(rgb) => SingleColor::try_new((*rgb).into())
                 .map(Shader::SingleColor)
@@ -444,6 +473,9 @@ impl ShaderDef {
             .map(Shader::Phong),
             ShaderDef::Mirror { reflectance, .. } => {
                 Mirror::try_new(shader("inner"), (*reflectance).into()).map(Shader::Mirror)
+            }
+            ShaderDef::Dielectric { ior, tint } => {
+                Dielectric::try_new(*ior, (*tint).into()).map(Shader::Dielectric)
             }
         }
     }
@@ -631,7 +663,13 @@ mod tests {
         );
         assert_eq!(
             names_of::<ShaderDef>(),
-            ["SingleColor", "Checkerboard", "Phong", "Mirror"]
+            [
+                "SingleColor",
+                "Checkerboard",
+                "Phong",
+                "Mirror",
+                "Dielectric"
+            ]
         );
         assert!(names_of::<ObjectDef>().contains(&"PlaneThrough"));
         assert_eq!(names_of::<LightDef>(), ["Point"]);

@@ -45,6 +45,8 @@ pub struct Scene {
     pub camera: Camera,
     /// The image to render.
     pub image: ImageSettings,
+    /// The deepest generation of secondary rays traced (camera rays are generation 0).
+    pub ray_depth: u32,
     /// The colour of rays that hit nothing.
     pub background: Color,
     /// The lights.

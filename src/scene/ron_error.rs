@@ -429,6 +429,7 @@ impl Reader<'_> {
                 pattern: Default::default(),
                 transfer: Default::default(),
                 adaptive: None,
+                ray_depth: 4,
             },
             background: RgbDef(0.0, 0.0, 0.0),
             lights: Vec::new(),

@@ -8,12 +8,14 @@
 
 pub(crate) mod checkerboard;
 pub(crate) mod color;
+pub(crate) mod dielectric;
 pub(crate) mod mirror;
 pub(crate) mod phong;
 pub(crate) mod single;
 
 pub use checkerboard::Checkerboard;
 pub use color::Color;
+pub use dielectric::Dielectric;
 pub use mirror::Mirror;
 pub use phong::Phong;
 pub use single::SingleColor;
@@ -37,6 +39,8 @@ pub enum Shader {
     Phong(Phong),
     /// An inner shader mixed with the colour seen in the mirror direction.
     Mirror(Mirror),
+    /// Glass: Fresnel reflection and refraction.
+    Dielectric(Dielectric),
 }
 
 /// What a shader reads from the hit and the scene, and the most rays it casts at one hit.
@@ -147,6 +151,11 @@ impl ShaderTable {
                     ..inner
                 }
             }
+            Shader::Dielectric(_) => Needs {
+                reflections: 1,
+                refractions: 1,
+                ..Needs::default()
+            },
         };
         let id = ShaderId(u32::try_from(self.shaders.len()).expect("fewer than 2^32 shaders"));
         self.shaders.push(shader);
@@ -218,6 +227,27 @@ impl ShaderTable {
                 let dir = mirror::reflect(view_dir, hit.normal);
                 let reflected = visibility.spawn(hit, dir, Spawn::Reflection);
                 m.mix(inner, reflected)
+            }
+            Shader::Dielectric(g) => {
+                let s = g.scatter(view_dir, hit.normal);
+                let f = s.reflectance;
+                let reflected = if f > 0.0 {
+                    let dir = mirror::reflect(view_dir, hit.normal);
+                    visibility.spawn(hit, dir, Spawn::Reflection)
+                } else {
+                    Color::BLACK
+                };
+                let transmitted = match s.refracted {
+                    Some(dir) => visibility.spawn(
+                        hit,
+                        dir,
+                        Spawn::Refraction {
+                            entering: s.entering,
+                        },
+                    ),
+                    None => Color::BLACK,
+                };
+                g.mix(f, reflected, transmitted)
             }
         }
     }
