@@ -302,3 +302,118 @@ fn glass_gives_the_same_bytes_on_one_two_and_three_threads() {
         assert!(one.counts.refraction > 0);
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// The effect plan: leanness and bounds.
+
+fn load_file(path: &str) -> (Scene, Accel) {
+    let mut scene = match ronray::scene::load(&root().join(path)) {
+        Ok(l) => l.scene,
+        Err(e) => panic!("{path} does not load: {e:?}"),
+    };
+    let accel = Accel::build(&mut scene.objects, SplitMethod::default());
+    (scene, accel)
+}
+
+#[test]
+fn a_flat_colour_scene_casts_exactly_one_ray_per_sample() {
+    use ronray::scene::plan::EffectKind;
+    for (path, samples) in [
+        ("scenes/stages/stage4-spheres.ron", 2u64),
+        ("scenes/stages/stage1-triangle.ron", 0),
+    ] {
+        let (scene, accel) = load_file(path);
+        let s = if samples == 0 {
+            u64::from(scene.image.samples)
+        } else {
+            samples
+        };
+        let r = render(&scene, &accel, 2);
+        let pixels = u64::from(scene.image.width) * u64::from(scene.image.height);
+        assert_eq!(r.counts.total(), pixels * s * s, "{path}");
+        assert_eq!(r.counts.primary, pixels * s * s, "{path}");
+        assert!(!scene.plan.has(EffectKind::Shadows) && !scene.plan.secondary());
+        assert_eq!(scene.plan.rays_per_pixel.shadow, 0);
+    }
+}
+
+#[test]
+fn the_reference_scene_keeps_its_counts_and_plan() {
+    use ronray::scene::plan::EffectKind;
+    let (scene, accel) = load_file("scenes/demo.ron");
+    let r = render(&scene, &accel, 2);
+    // The counts `ronray render --stats` printed for it at 33cf70a, before mirrors and
+    // glass: primary 1228800 (1112067 hit), shadow 116439 (6670 blocked).
+    let c = r.counts;
+    assert_eq!((c.primary, c.primary_hits), (1_228_800, 1_112_067));
+    assert_eq!((c.shadow, c.shadow_blocked), (116_439, 6_670));
+    assert_eq!((c.reflection, c.refraction), (0, 0));
+    let kinds: Vec<EffectKind> = scene.plan.effects.iter().map(|e| e.effect).collect();
+    assert_eq!(
+        kinds,
+        [
+            EffectKind::Shadows,
+            EffectKind::Uv,
+            EffectKind::Supersampling
+        ]
+    );
+    assert!(!scene.plan.secondary());
+    let b = scene.plan.rays_per_pixel;
+    assert_eq!(
+        (b.primary, b.shadow, b.reflection, b.refraction),
+        (4, 4, 0, 0)
+    );
+}
+
+#[test]
+fn no_pixel_casts_more_than_the_plan_bounds() {
+    for path in [
+        "scenes/effects/mirror-spheres.ron",
+        "scenes/effects/glass-sphere.ron",
+        "scenes/demo.ron",
+    ] {
+        let (mut scene, _) = load_file(path);
+        scene.image.width = 40;
+        scene.image.height = 30;
+        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
+        let b = scene.plan.rays_per_pixel;
+        let tracer = Tracer::<Robust, true>::new(&scene, &accel);
+        let mut scratch = Scratch::default();
+        for py in 0..30 {
+            for px in 0..40 {
+                let mut c = RayCounts::default();
+                tracer.pixel(px, py, &mut c, &mut scratch);
+                assert!(
+                    c.primary <= b.primary && c.shadow <= b.shadow,
+                    "{path} {c:?} {b:?}"
+                );
+                assert!(c.reflection <= b.reflection && c.refraction <= b.refraction);
+            }
+        }
+    }
+}
+
+#[test]
+fn inspect_prints_the_plan_as_text_and_json() {
+    let run = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ronray"))
+            .args(args)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let text = run(&["inspect", "scenes/effects/glass-sphere.ron"]);
+    assert!(text.contains("reflection"), "{text}");
+    assert!(
+        text.contains("objects[1] (Sphere, shader \"glass\")"),
+        "{text}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&run(&["inspect", "--json", "scenes/demo.ron"])).unwrap();
+    assert_eq!(json["objects"]["meshes"], 1);
+    assert!(json["objects"]["all_triangles"].as_u64().unwrap() > 4000);
+    assert!(json["bvh_bytes"].as_u64().unwrap() > 0);
+    assert_eq!(json["plan"]["rays_per_pixel"]["primary"], 4);
+}

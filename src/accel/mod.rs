@@ -10,6 +10,7 @@
 
 pub(crate) mod bvh;
 pub(crate) mod bvh4;
+mod memory;
 mod sah;
 mod spec;
 

@@ -45,6 +45,9 @@ pub enum Command {
     Validate(ValidateArgs),
     /// Print the JSON Schema of the scene format.
     Schema(SchemaArgs),
+    /// Print a scene's effect plan: the effects it calls for and what calls for each,
+    /// upper bounds of the rays per pixel by kind, object and triangle counts, BVH memory.
+    Inspect(InspectArgs),
     /// Time renders of the benchmark scenes, and cast rays at the bunny.
     ///
     /// Each scene is rendered by a child `ronray render` process (whole-process wall time,
@@ -254,6 +257,26 @@ pub struct BenchArgs {
     /// Also write the figures as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+}
+
+/// `ronray inspect`.
+#[derive(Debug, clap::Args)]
+pub struct InspectArgs {
+    /// The scene file.
+    #[arg(value_name = "SCENE")]
+    pub scene: PathBuf,
+    /// Print the plan as one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// How the BVHs are built (as `render --bvh`), for their memory.
+    #[arg(long, value_enum, default_value_t = SplitMethod::Sah, value_name = "BUILDER")]
+    pub bvh: SplitMethod,
+    /// How diagnostics are coloured.
+    #[arg(long, value_enum, default_value_t = When::Auto, value_name = "WHEN")]
+    pub color: When,
+    /// Let the scene read files only inside DIR (repeatable), as `render --allow-dir`.
+    #[arg(long, value_name = "DIR")]
+    pub allow_dir: Vec<PathBuf>,
 }
 
 /// `ronray schema`.

@@ -10,6 +10,7 @@ pub(crate) mod bench;
 pub(crate) mod compare;
 pub(crate) mod cost;
 pub(crate) mod guard;
+pub(crate) mod inspect;
 pub(crate) mod interrupt;
 pub(crate) mod render;
 pub(crate) mod report;
@@ -67,6 +68,7 @@ pub fn run(args: Args) -> Outcome {
         Command::Render(a) => render::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::Schema(a) => schema::run(&a),
+        Command::Inspect(a) => inspect::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Compare(a) => compare::run(&a),
         Command::Watch(a) => watch::run(&a),

@@ -224,13 +224,10 @@ pub fn secondary_origin<K: Kernel>(hit: &SurfaceHit, dir: Vec3) -> (Vec3, f32) {
     }
 }
 
-/// Whether some object's shader spawns reflection or refraction rays.
+/// Whether the scene's effect plan has reflection or refraction rays.
 #[must_use]
 pub fn needs_secondary(scene: &Scene) -> bool {
-    scene
-        .objects
-        .iter()
-        .any(|o| scene.shaders.needs(o.shader).spawns())
+    scene.plan.secondary()
 }
 
 /// The first refractive sphere that holds `p` strictly inside.

@@ -278,6 +278,14 @@ pub(crate) fn build_full(
     let failed = b.findings.iter().any(Diagnostic::is_error);
     let scene = match (camera, image, background, failed) {
         (Some(camera), Some(image), Some(background), false) => Some(Scene {
+            plan: super::plan::derive(&super::plan::PlanInput {
+                def,
+                image: &image,
+                ray_depth: def.image.ray_depth,
+                shaders: &b.table,
+                objects: &objects,
+                lights: &lights,
+            }),
             camera,
             image,
             ray_depth: def.image.ray_depth,

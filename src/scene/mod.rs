@@ -11,6 +11,7 @@ pub(crate) mod color_range;
 pub mod format;
 pub(crate) mod load;
 pub(crate) mod outline;
+pub mod plan;
 mod ron_error;
 pub(crate) mod shader_names;
 pub mod source;
@@ -55,4 +56,6 @@ pub struct Scene {
     pub shaders: ShaderTable,
     /// The objects, in file order.
     pub objects: Vec<Object>,
+    /// The effects the scene calls for, derived when it was built.
+    pub plan: plan::EffectPlan,
 }

@@ -1,0 +1,23 @@
+//! What the acceleration structure takes in memory (`ronray inspect`).
+
+use super::Accel;
+use super::bvh4::Node4;
+use crate::geom::Triangle;
+use crate::geom::sphere4::SpherePack;
+use std::mem::size_of;
+
+impl Accel {
+    /// The bytes the trees take: their four-wide nodes, and what their leaves hold beside
+    /// the scene's own objects (sphere packs, copies of single triangles, object indices).
+    /// Mesh triangles belong to the mesh and are not counted.
+    #[must_use]
+    pub fn memory_bytes(&self) -> usize {
+        let index = size_of::<u32>();
+        self.stats.wide_nodes * size_of::<Node4>()
+            + self.spheres.packs.len() * size_of::<SpherePack>()
+            + self.spheres.objects.len() * index
+            + self.triangles.items.len() * size_of::<Triangle>()
+            + self.triangles.objects.len() * index
+            + (self.meshes.items.len() + self.meshes.objects.len()) * index
+    }
+}
