@@ -202,6 +202,7 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
             object: isect.object,
             on_triangle: matches!(object.shape, Shape::Triangle(_) | Shape::Mesh(_)),
             state,
+            ray,
         };
         self.scene
             .shaders
@@ -257,12 +258,19 @@ struct Rays<'t, 'a, K: Kernel, const SECONDARY: bool> {
     /// Whether it is a triangle (the naive shadow offset moves along its normal).
     on_triangle: bool,
     state: RayState,
+    /// The ray that reached the surface: its bits key the area lights' samples.
+    ray: &'t Ray,
 }
 
 /// The original's shadow-ray offset: triangle hit points moved 1e-4 along the normal.
 pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
 
 impl<K: Kernel, const SECONDARY: bool> LightVisibility for Rays<'_, '_, K, SECONDARY> {
+    #[inline]
+    fn sample_key(&self) -> u64 {
+        crate::light::sampling::ray_key(self.ray)
+    }
+
     #[inline]
     fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool {
         self.counts.shadow += 1;

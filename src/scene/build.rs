@@ -18,7 +18,7 @@ use super::{Object, Scene};
 use crate::error::ErrorKind;
 use crate::factory;
 use crate::geom::{Aabb, Plane, Shape, Sphere, Triangle};
-use crate::light::{Light, PointLight};
+use crate::light::{Light, PointLight, RectLight, SphereLight};
 use crate::render::ImageSettings;
 use crate::render::camera::{Camera, RenderingSpace};
 use crate::scene::format::Vec3Def;
@@ -334,17 +334,7 @@ impl Builder<'_> {
     }
 
     fn camera(&mut self, c: &CameraDef, path: &ScenePath) -> Option<Camera> {
-        let args = factory::camera::CameraArgs {
-            position: c.position.into(),
-            look_at: c.look_at.into(),
-            up: c.up.into(),
-            origin: self.origin,
-            distance: c.distance,
-            width: c.width,
-            height: c.height,
-            handedness: c.handedness,
-        };
-        factory::camera::camera(args)
+        factory::camera::camera(c, self.origin)
             .map_err(|e| self.report(e, path))
             .ok()
     }
@@ -387,6 +377,37 @@ impl Builder<'_> {
                             .unwrap_or(e)
                     })
                     .map(Light::Point)
+                    .map_err(|e| self.report(e, path))
+                    .ok()
+                    .map(|l| (l, path.clone()))
+            }
+            LightDef::Sphere {
+                center,
+                radius,
+                color,
+                samples,
+            } => {
+                let make = |c: Vec3| SphereLight::try_new(c, *radius, (*color).into(), *samples);
+                make(self.at(*center))
+                    .map_err(|e| make((*center).into()).err().unwrap_or(e))
+                    .map(Light::Sphere)
+                    .map_err(|e| self.report(e, path))
+                    .ok()
+                    .map(|l| (l, path.clone()))
+            }
+            LightDef::Rect {
+                corner,
+                u,
+                v,
+                color,
+                samples,
+            } => {
+                let make = |c: Vec3| {
+                    RectLight::try_new(c, (*u).into(), (*v).into(), (*color).into(), *samples)
+                };
+                make(self.at(*corner))
+                    .map_err(|e| make((*corner).into()).err().unwrap_or(e))
+                    .map(Light::Rect)
                     .map_err(|e| self.report(e, path))
                     .ok()
                     .map(|l| (l, path.clone()))
@@ -866,19 +887,16 @@ impl Builder<'_> {
         objects: &[(Object, ScenePath)],
     ) {
         for (light, lpath) in lights {
-            let p = light.position();
             for (object, opath) in objects {
-                let inside = match &object.shape {
-                    Shape::Sphere(s) => (p - s.center()).length() < s.radius(),
-                    Shape::Mesh(m) => {
-                        m.bounds().contains(p) && m.is_closed() && m.contains_point(p)
-                    }
-                    _ => false,
-                };
+                let inside = light_inside(light, &object.shape);
                 if inside {
                     let kind = object.shape.kind_name();
                     let mut f = warning_at(Warning::LightInside,
-                        lpath.field("position"),
+                        lpath.field(match light {
+                            Light::Point(_) => "position",
+                            Light::Sphere(_) => "center",
+                            Light::Rect(_) => "corner",
+                        }),
                         format!(
                             "light is inside the closed {kind} `{opath}`: it lights nothing outside it"
                         ),
@@ -889,6 +907,44 @@ impl Builder<'_> {
                 }
             }
         }
+    }
+}
+
+/// Whether all of `light` is inside the closed object `shape`: a point light's position; a
+/// sphere light's whole ball (in a mesh: its centre and six poles); a rectangle's corners
+/// and centre. Exact for spheres and convex meshes, an estimate for other meshes.
+fn light_inside(light: &Light, shape: &Shape) -> bool {
+    let (points, margin): (Vec<Vec3>, f32) = match light {
+        Light::Point(p) => (vec![p.position], 0.0),
+        Light::Sphere(l) if matches!(shape, Shape::Sphere(_)) => (vec![l.center], l.radius),
+        Light::Sphere(l) => {
+            let poles = [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+            let mut points = vec![l.center];
+            points.extend(poles.map(|d| l.center + d * l.radius));
+            (points, 0.0)
+        }
+        Light::Rect(r) => (
+            vec![
+                r.corner,
+                r.corner + r.u,
+                r.corner + r.v,
+                r.corner + r.u + r.v,
+                r.center(),
+            ],
+            0.0,
+        ),
+    };
+    match shape {
+        Shape::Sphere(s) => points
+            .iter()
+            .all(|&p| (p - s.center()).length() + margin < s.radius()),
+        Shape::Mesh(m) => {
+            m.is_closed()
+                && points
+                    .iter()
+                    .all(|&p| m.bounds().contains(p) && m.contains_point(p))
+        }
+        _ => false,
     }
 }
 

@@ -244,12 +244,15 @@ pub struct CameraDef {
 #[serde(deny_unknown_fields)]
 pub struct ImageDef {
     /// Width in pixels (at least 1).
+    #[schemars(range(min = 1))]
     pub width: u32,
     /// Height in pixels (at least 1).
+    #[schemars(range(min = 1))]
     pub height: u32,
     /// Samples per axis: each pixel averages `samples x samples` camera rays (at least 1).
     /// Default: 1. The reference scene uses 2.
     #[serde(default = "one_u32")]
+    #[schemars(range(min = 1))]
     pub samples: u32,
     /// Where samples sit in a pixel: `Spec` (the original's: offsets `(i - s/2)/s` from the
     /// pixel's corner), `Centered` (offsets `(i + 1/2)/s`) or `Jittered` (one sample at a
@@ -290,6 +293,7 @@ pub struct AdaptiveDef {
     /// How many times a cell may be split (1 to 4): the finest grid has
     /// `samples * 2^depth` samples per axis, at most 64. Default: 2.
     #[serde(default = "default_depth")]
+    #[schemars(range(min = 1, max = 4))]
     pub depth: u32,
 }
 
@@ -316,6 +320,51 @@ pub enum LightDef {
         /// Its colour.
         color: RgbDef,
     },
+    /// A sphere light: a ball of light giving soft shadows, sampled by `samples x samples`
+    /// shadow rays per shading point (stratified, the same in every render). Its colour
+    /// is the whole light, shared among the samples: a sphere light lights an unshadowed
+    /// point as a point light of that colour at its centre would, nearly. Not visible to
+    /// camera rays.
+    Sphere {
+        /// Its centre.
+        center: Vec3Def,
+        /// Its radius (> 0).
+        radius: f32,
+        /// Its colour.
+        color: RgbDef,
+        /// Samples per axis, 1 to 64: `samples x samples` shadow rays per shading point.
+        /// `1` is a point light at the centre (hard shadows).
+        samples: u32,
+    },
+    /// A rectangle (parallelogram) light `corner + s * u + t * v`, `s` and `t` in [0, 1]:
+    /// soft shadows from `samples.0 x samples.1` shadow rays per shading point
+    /// (`samples.0` along `u`). It shines to both sides, as an array of point lights
+    /// sharing its colour, and is not visible to camera rays.
+    Rect {
+        /// One corner.
+        corner: Vec3Def,
+        /// The first edge from the corner (not zero).
+        u: Vec3Def,
+        /// The second edge from the corner (not zero, not parallel to `u`).
+        v: Vec3Def,
+        /// Its colour.
+        color: RgbDef,
+        /// Samples along `u` and along `v`, each 1 to 64. `(1, 1)` is a point light at
+        /// the centre.
+        samples: (u32, u32),
+    },
+}
+
+impl LightDef {
+    /// The light's colour field.
+    #[must_use]
+    pub fn color(&self) -> &RgbDef {
+        match self {
+            LightDef::Point { color, .. }
+            | LightDef::Sphere { color, .. }
+            | LightDef::Rect { color, .. } => color,
+        }
+    }
 }
 
 /// A shader, by the name of one defined in `shaders` or written in place.
@@ -635,14 +684,7 @@ pub fn shader_fields() -> &'static [String] {
     })
 }
 
-/// The JSON Schema of the scene format, as `ronray schema` prints it.
-#[must_use]
-pub fn json_schema() -> String {
-    let schema = schemars::schema_for!(SceneDef);
-    let mut s = serde_json::to_string_pretty(&schema).expect("a schema serialises");
-    s.push('\n');
-    s
-}
+pub use super::schema::json_schema;
 
 #[cfg(test)]
 mod tests {
@@ -672,7 +714,7 @@ mod tests {
             ]
         );
         assert!(names_of::<ObjectDef>().contains(&"PlaneThrough"));
-        assert_eq!(names_of::<LightDef>(), ["Point"]);
+        assert_eq!(names_of::<LightDef>(), ["Point", "Sphere", "Rect"]);
         let mut fields = shader_fields().to_vec();
         fields.sort();
         assert_eq!(fields, ["even", "inner", "odd", "shader"]);

@@ -13,6 +13,7 @@ pub(crate) mod load;
 pub(crate) mod outline;
 pub mod plan;
 mod ron_error;
+pub(crate) mod schema;
 pub(crate) mod shader_names;
 pub mod source;
 pub(crate) mod suggest;

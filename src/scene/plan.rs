@@ -17,9 +17,12 @@ use serde::Serialize;
 /// The kind of a light and the shadow rays it casts from one shading point that it lights.
 #[must_use]
 pub fn light_line(light: &Light) -> (&'static str, u64) {
-    match light {
-        Light::Point(_) => ("Point", 1),
-    }
+    let kind = match light {
+        Light::Point(_) => "Point",
+        Light::Sphere(_) => "Sphere",
+        Light::Rect(_) => "Rect",
+    };
+    (kind, u64::from(light.shadow_rays()))
 }
 
 /// An effect a scene may call for.
