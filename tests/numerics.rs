@@ -1516,3 +1516,138 @@ mod scale_free_props {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Mirrors and glass: reflection and refraction rays leave their surface for good.
+
+/// Reflection and refraction rays spawned by the tracer ([`ronray::render::secondary_origin`])
+/// from spheres (radius 1e-3 .. 1e5, centres up to ten radii from the origin) and triangles
+/// of the same sizes never meet their surface again where they left it: outward rays miss
+/// it, a ray refracted into a sphere starts inside and leaves it only across the chord
+/// (at least half the chord's analytic length away), and so does one reflected inside.
+#[test]
+fn reflection_and_refraction_rays_never_rehit_their_surface() {
+    use ronray::geom::triangle::intersect_watertight;
+    use ronray::geom::{Sphere, Triangle};
+    use ronray::render::secondary_origin;
+    use ronray::shade::Dielectric;
+    let glass = Dielectric::try_new(1.5, Vec3::ONE).unwrap();
+    let mut rng = Rng::seeded(0x5eed_0012);
+    let (mut spawned, mut rehits) = (0usize, Vec::new());
+    for exp in -3..=5 {
+        let scale = 10f64.powi(exp);
+        for _ in 0..2_000 {
+            // A sphere, hit from outside.
+            let center = vec3(rng.unit() * scale * rng.f64() * 10.0);
+            let radius = (scale * (0.5 + rng.f64())) as f32;
+            let s = Sphere::new(center, radius);
+            let c = center.as_dvec3();
+            let target = c + rng.unit() * f64::from(radius);
+            let mut away = rng.unit();
+            if away.dot(target - c) < 0.0 {
+                away = -away;
+            }
+            let origin = vec3(target + away * f64::from(radius) * (0.1 + 3.0 * rng.f64()));
+            let Some(dir) = (vec3(target) - origin).try_normalize() else {
+                continue;
+            };
+            let ray = Ray::new(origin, dir);
+            let Some(t) = s.intersect(&ray, 0.0, f32::INFINITY) else {
+                continue;
+            };
+            let (point, point_error) = s.hit_point(&ray, t);
+            let n = s.normal(point);
+            let hit = SurfaceHit {
+                point,
+                point_error,
+                normal: n,
+                uv: Vec2::ZERO,
+            };
+            // Reflected outwards: no hit on the sphere at all.
+            let w = dir.reflect(n).normalize();
+            let (o, t_min) = secondary_origin::<Robust>(&hit, w);
+            spawned += 1;
+            if s.intersect(&Ray::new(o, w), t_min, f32::INFINITY).is_some() {
+                rehits.push(format!("sphere r {radius} reflected"));
+            }
+            // Refracted inwards: inside, and out only across the chord.
+            let scatter = glass.scatter(dir, n);
+            if !scatter.entering {
+                // A ray grazing the sphere so closely that it meets the normal at 90
+                // degrees or more after rounding: it does not enter.
+                continue;
+            }
+            let Some(w) = scatter.refracted else {
+                panic!("entering glass never reflects totally");
+            };
+            let (o, t_min) = secondary_origin::<Robust>(&hit, w);
+            spawned += 1;
+            let inward = Ray::new(o, w);
+            let chord = 2.0 * f64::from(radius) * f64::from(-w.dot(n)).max(0.0);
+            match s.exit(&inward, t_min) {
+                Some(t) if f64::from(t) >= 0.5 * chord => {}
+                other => {
+                    rehits.push(format!(
+                        "sphere r {radius} refracted: exit {other:?}, chord {chord}"
+                    ));
+                    continue;
+                }
+            }
+            if s.intersect(&inward, t_min, f32::INFINITY).is_some() {
+                rehits.push(format!("sphere r {radius}: seen from inside"));
+            }
+        }
+        for _ in 0..2_000 {
+            // A triangle, hit from either side; left by reflection and refraction.
+            let at = rng.unit() * scale * rng.f64() * 10.0;
+            let corners: [Vec3; 3] = std::array::from_fn(|_| vec3(at + rng.unit() * scale));
+            let tri = Triangle::new(corners[0], corners[1], corners[2]);
+            if tri.is_degenerate() {
+                continue;
+            }
+            let (a, b, cc) = (tri.a.as_dvec3(), tri.b.as_dvec3(), tri.c.as_dvec3());
+            let (u, v) = (rng.f64() * 0.5, rng.f64() * 0.5);
+            let target = a + (b - a) * u + (cc - a) * v;
+            let origin = vec3(target + rng.unit() * scale * (0.1 + 3.0 * rng.f64()));
+            let Some(dir) = (vec3(target) - origin).try_normalize() else {
+                continue;
+            };
+            let ray = Ray::new(origin, dir);
+            let Some(h) = intersect_watertight(tri.a, tri.b, tri.c, &ray, 0.0, f32::INFINITY)
+            else {
+                continue;
+            };
+            let (point, point_error) = tri.hit_point(h.bary);
+            let hit = SurfaceHit {
+                point,
+                point_error,
+                normal: tri.normal(),
+                uv: h.bary,
+            };
+            let scatter = glass.scatter(dir, hit.normal);
+            let reflected = dir.reflect(hit.normal).normalize();
+            for w in std::iter::once(reflected).chain(scatter.refracted) {
+                let (o, t_min) = secondary_origin::<Robust>(&hit, w);
+                spawned += 1;
+                let again = intersect_watertight(
+                    tri.a,
+                    tri.b,
+                    tri.c,
+                    &Ray::new(o, w),
+                    t_min,
+                    f32::INFINITY,
+                );
+                if let Some(again) = again {
+                    rehits.push(format!("triangle at scale {scale}: t {}", again.t));
+                }
+            }
+        }
+    }
+    assert!(spawned > 40_000, "only {spawned} rays spawned");
+    assert!(
+        rehits.is_empty(),
+        "{} of {spawned}: {:?}",
+        rehits.len(),
+        &rehits[..rehits.len().min(5)]
+    );
+}
