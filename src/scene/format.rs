@@ -24,6 +24,8 @@
 //! reference are [`Maybe`]: absent is allowed by the syntax and refused by the factory in
 //! the spec's order.
 
+use crate::factory::obj_attrs::{MeshUv, Normals};
+use crate::geom::Winding;
 use crate::render::camera::Handedness;
 use crate::render::image::Transfer;
 use crate::render::sampler::SamplePattern;
@@ -334,6 +336,7 @@ pub enum LightDef {
         color: RgbDef,
         /// Samples per axis, 1 to 64: `samples x samples` shadow rays per shading point.
         /// `1` is a point light at the centre (hard shadows).
+        #[schemars(range(min = 1, max = 64))]
         samples: u32,
     },
     /// A rectangle (parallelogram) light `corner + s * u + t * v`, `s` and `t` in [0, 1]:
@@ -351,9 +354,16 @@ pub enum LightDef {
         color: RgbDef,
         /// Samples along `u` and along `v`, each 1 to 64. `(1, 1)` is a point light at
         /// the centre.
-        samples: (u32, u32),
+        samples: SamplesDef,
     },
 }
+
+/// Samples of a rectangle light along its two edges, `(nu, nv)`, each 1 to 64.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct SamplesDef(
+    #[schemars(range(min = 1, max = 64))] pub u32,
+    #[schemars(range(min = 1, max = 64))] pub u32,
+);
 
 impl LightDef {
     /// The light's colour field.
@@ -596,6 +606,20 @@ pub enum ObjectDef {
         /// The shader of every triangle.
         #[serde(default)]
         shader: Maybe<ShaderRef>,
+        /// Which way round the file's faces list their corners, seen from the front:
+        /// `Clockwise` (the original's: normal `(c - a) x (b - a)`) or `CounterClockwise`
+        /// (as Blender and most exporters write). Default: `Clockwise`.
+        #[serde(default)]
+        winding: Winding,
+        /// The normals lighting uses: `Flat` (each triangle's own, the default), `FromFile`
+        /// (the file's `vn`), `AngleWeighted` or `AreaWeighted` (computed per vertex from
+        /// the faces around it); all but `Flat` are interpolated across each triangle.
+        #[serde(default)]
+        normals: Normals,
+        /// The UV checkerboards read: `Barycentric` (the weights of each triangle's second
+        /// and third corner, the default) or `FromFile` (the file's `vt`, interpolated).
+        #[serde(default)]
+        uv: MeshUv,
     },
     /// Many spheres from a text file: one per line, `x y z radius index`, where `index`
     /// (from 0) picks a shader from `shaders`. Lines starting with `#` are comments.
