@@ -176,7 +176,8 @@ pub fn inward_warning(triangles: &[Triangle], winding: Winding, scale: f32) -> O
 
 /// Whether shader `id` shades a surface's front and back differently, so that faces
 /// pointing the wrong way change the picture: Phong lights only the front unless it is
-/// two-sided (a single colour, or a checkerboard of such, looks the same from both).
+/// two-sided, glass enters from the front (a single colour, or a checkerboard of such, looks
+/// the same from both).
 #[must_use]
 pub fn shader_tells_sides(table: &ShaderTable, id: ShaderId) -> bool {
     match *table.get(id) {
@@ -185,6 +186,10 @@ pub fn shader_tells_sides(table: &ShaderTable, id: ShaderId) -> bool {
             shader_tells_sides(table, c.even) || shader_tells_sides(table, c.odd)
         }
         Shader::Phong(p) => !p.two_sided || shader_tells_sides(table, p.inner),
+        // A mirror reflects alike on both sides; glass enters on the side the normal
+        // points to, so inward faces turn it inside out.
+        Shader::Mirror(m) => shader_tells_sides(table, m.inner),
+        Shader::Dielectric(_) => true,
     }
 }
 
