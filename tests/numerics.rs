@@ -1542,12 +1542,7 @@ fn reflection_and_refraction_rays_never_rehit_their_surface() {
             };
             let (point, point_error) = s.hit_point(&ray, t);
             let n = s.normal(point);
-            let hit = SurfaceHit {
-                point,
-                point_error,
-                normal: n,
-                uv: Vec2::ZERO,
-            };
+            let hit = SurfaceHit::new(point, point_error, n, Vec2::ZERO);
             // Reflected outwards: no hit on the sphere at all.
             let w = dir.reflect(n).normalize();
             let (o, t_min) = secondary_origin::<Robust>(&hit, w);
@@ -1603,12 +1598,7 @@ fn reflection_and_refraction_rays_never_rehit_their_surface() {
                 continue;
             };
             let (point, point_error) = tri.hit_point(h.bary);
-            let hit = SurfaceHit {
-                point,
-                point_error,
-                normal: tri.normal(),
-                uv: h.bary,
-            };
+            let hit = SurfaceHit::new(point, point_error, tri.normal(), h.bary);
             let scatter = glass.scatter(dir, hit.normal);
             let reflected = dir.reflect(hit.normal).normalize();
             for w in std::iter::once(reflected).chain(scatter.refracted) {
