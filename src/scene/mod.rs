@@ -11,6 +11,7 @@ pub(crate) mod color_range;
 pub mod format;
 pub(crate) mod load;
 pub(crate) mod outline;
+pub mod plan;
 mod ron_error;
 pub(crate) mod schema;
 pub(crate) mod shader_names;
@@ -46,6 +47,8 @@ pub struct Scene {
     pub camera: Camera,
     /// The image to render.
     pub image: ImageSettings,
+    /// The deepest generation of secondary rays traced (camera rays are generation 0).
+    pub ray_depth: u32,
     /// The colour of rays that hit nothing.
     pub background: Color,
     /// The lights.
@@ -54,4 +57,6 @@ pub struct Scene {
     pub shaders: ShaderTable,
     /// The objects, in file order.
     pub objects: Vec<Object>,
+    /// The effects the scene calls for, derived when it was built.
+    pub plan: plan::EffectPlan,
 }
