@@ -97,12 +97,7 @@ mod tests {
     }
 
     fn hit(point: Vec3, normal: Vec3) -> SurfaceHit {
-        SurfaceHit {
-            point,
-            point_error: Vec3::ZERO,
-            normal,
-            uv: Vec2::ZERO,
-        }
+        SurfaceHit::new(point, Vec3::ZERO, normal, Vec2::ZERO)
     }
 
     #[test]
