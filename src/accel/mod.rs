@@ -11,6 +11,7 @@
 pub(crate) mod bvh;
 pub(crate) mod bvh4;
 pub mod instance;
+mod memory;
 mod sah;
 mod spec;
 

@@ -271,6 +271,16 @@ pub struct ImageDef {
     /// Example: `adaptive: Some((threshold: 0.1, depth: 2))`.
     #[serde(default)]
     pub adaptive: Option<AdaptiveDef>,
+    /// The deepest generation of rays traced for mirrors and glass: camera rays are
+    /// generation 0, each reflection or refraction one more, and a ray beyond this
+    /// generation is black and not cast (0: no secondary rays). At most 32. Default: 4, the
+    /// original's (its `Trace.spawn` returned black beyond generation 4).
+    #[serde(default = "default_ray_depth")]
+    pub ray_depth: u32,
+}
+
+fn default_ray_depth() -> u32 {
+    crate::render::tracer::DEFAULT_RAY_DEPTH
 }
 
 /// Adaptive supersampling (README, "What accuracy costs in time").
@@ -414,6 +424,120 @@ pub enum ShaderDef {
         #[serde(default)]
         two_sided: bool,
     },
+    /// A mirror: `(1 - reflectance) * inner + reflectance * (the colour seen along the
+    /// mirror direction)`, per channel. The reflected ray is one generation deeper than the
+    /// ray that hit (see `image.ray_depth`).
+    Mirror {
+        /// The shader of the part that is not reflected.
+        #[serde(default)]
+        inner: Maybe<ShaderRef>,
+        /// The share reflected, per channel, each from 0 to 1: `(1, 1, 1)` is a perfect
+        /// mirror. Not clamped: a channel outside 0..1 is an error.
+        reflectance: RgbDef,
+    },
+    /// Glass, in air: Snell's law, the exact Fresnel reflectance, total internal reflection.
+    /// A ray meeting the side the surface's normal points to enters, one from the other side
+    /// leaves (closed meshes need outward normals). Spheres with this shader are seen from
+    /// inside too; other spheres only from outside, as in the original.
+    Dielectric {
+        /// The index of refraction (finite, > 0): glass about 1.5, water 1.33.
+        ior: f32,
+        /// Multiplies the light let through at each crossing. Default: `(1, 1, 1)`.
+        #[serde(default = "white")]
+        tint: RgbDef,
+    },
+}
+
+fn white() -> RgbDef {
+    RgbDef(1.0, 1.0, 1.0)
+}
+
+impl ShaderDef {
+    /// The variant name as written in the file.
+    #[must_use]
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            ShaderDef::SingleColor(_) => "SingleColor",
+            ShaderDef::Checkerboard { .. } => "Checkerboard",
+            ShaderDef::Phong { .. } => "Phong",
+            ShaderDef::Mirror { .. } => "Mirror",
+            ShaderDef::Dielectric { .. } => "Dielectric",
+        }
+    }
+
+    /// Its shader-valued fields (name, value), in the order the factory checks them.
+    #[must_use]
+    pub fn shader_fields(&self) -> Vec<(&'static str, &Maybe<ShaderRef>)> {
+        match self {
+            ShaderDef::SingleColor(_) | ShaderDef::Dielectric { .. } => Vec::new(),
+            ShaderDef::Checkerboard { even, odd, .. } => vec![("even", even), ("odd", odd)],
+            ShaderDef::Phong { inner, .. } | ShaderDef::Mirror { inner, .. } => {
+                vec![("inner", inner)]
+            }
+        }
+    }
+
+    /// Its colours that were written: (field, colour); the field is `None` for a colour
+    /// that is the definition itself (`SingleColor((r, g, b))`).
+    #[must_use]
+    pub fn colors(&self) -> Vec<(Option<&'static str>, &RgbDef)> {
+        match self {
+            ShaderDef::SingleColor(c) => vec![(None, c)],
+            ShaderDef::Checkerboard { .. } | ShaderDef::Mirror { .. } => Vec::new(),
+            ShaderDef::Dielectric { tint, .. } => vec![(Some("tint"), tint)],
+            ShaderDef::Phong { ambient, .. } => ambient
+                .as_option()
+                .map(|a| (Some("ambient"), a))
+                .into_iter()
+                .collect(),
+        }
+    }
+
+    /// The shader this definition makes, checked by its factory in the spec's order;
+    /// `shader(field)` is the id its shader-valued field `field` resolved to (`None`:
+    /// left out, or broken). An error is about a field of the definition.
+    ///
+    /// # Errors
+    /// The first problem the shader's `try_new` finds.
+    pub fn make(
+        &self,
+        shader: &dyn Fn(&str) -> Option<crate::shade::ShaderId>,
+    ) -> Result<crate::shade::Shader, crate::diagnostic::Diagnostic> {
+        use crate::shade::{
+            Checkerboard, Dielectric, Mirror, Phong, Shader, SingleColor, phong::PhongArgs,
+        };
+        match self {
+            ShaderDef::SingleColor(rgb) => SingleColor::try_new((*rgb).into())
+                .map(Shader::SingleColor)
+                .map_err(|e| e.at_path(&crate::diagnostic::path::ScenePath::root())),
+            ShaderDef::Checkerboard { scale, .. } => {
+                Checkerboard::try_new(shader("even"), shader("odd"), *scale)
+                    .map(Shader::Checkerboard)
+            }
+            ShaderDef::Phong {
+                ambient,
+                diffuse,
+                specular,
+                shininess,
+                two_sided,
+                ..
+            } => Phong::try_new(PhongArgs {
+                inner: shader("inner"),
+                ambient: ambient.as_option().map(|a| (*a).into()),
+                diffuse: *diffuse,
+                specular: *specular,
+                shininess: *shininess,
+                two_sided: *two_sided,
+            })
+            .map(Shader::Phong),
+            ShaderDef::Mirror { reflectance, .. } => {
+                Mirror::try_new(shader("inner"), (*reflectance).into()).map(Shader::Mirror)
+            }
+            ShaderDef::Dielectric { ior, tint } => {
+                Dielectric::try_new(*ior, (*tint).into()).map(Shader::Dielectric)
+            }
+        }
+    }
 }
 
 /// An object of the scene.
@@ -640,7 +764,13 @@ mod tests {
         );
         assert_eq!(
             names_of::<ShaderDef>(),
-            ["SingleColor", "Checkerboard", "Phong"]
+            [
+                "SingleColor",
+                "Checkerboard",
+                "Phong",
+                "Mirror",
+                "Dielectric"
+            ]
         );
         assert!(names_of::<ObjectDef>().contains(&"PlaneThrough"));
         assert_eq!(names_of::<LightDef>(), ["Point", "Sphere", "Rect"]);
