@@ -129,7 +129,38 @@ pub fn is_closed(triangles: &[Triangle]) -> bool {
 /// when that is not the default); `None` when it is open, flat or faces outward.
 #[must_use]
 pub fn inward_warning(triangles: &[Triangle], winding: Winding, scale: f32) -> Option<Diagnostic> {
-    let Orientation::Inward(_) = orientation(triangles) else {
+    let note = (scale < 0.0).then(|| {
+        format!(
+            "its scale {} mirrors the mesh, which turns its faces inside out",
+            crate::diagnostic::num(scale)
+        )
+    });
+    inward_warning_of(orientation(triangles), winding, note)
+}
+
+impl Orientation {
+    /// The orientation once placed by a map that mirrors (`mirrors`: its linear part's
+    /// determinant is negative) or not: a mirror swaps which side of each face is out.
+    #[must_use]
+    pub fn placed(self, mirrors: bool) -> Orientation {
+        match self {
+            Orientation::Outward(v) if mirrors => Orientation::Inward(v),
+            Orientation::Inward(v) if mirrors => Orientation::Outward(v),
+            o => o,
+        }
+    }
+}
+
+/// The warning for a placed mesh of orientation `placed` (as [`Orientation::placed`]
+/// gives it for an instance), read with `winding`; `note` says what mirrors it, if
+/// anything does. `None` unless it faces inward.
+#[must_use]
+pub fn inward_warning_of(
+    placed: Orientation,
+    winding: Winding,
+    note: Option<String>,
+) -> Option<Diagnostic> {
+    let Orientation::Inward(_) = placed else {
         return None;
     };
     let field = if winding == Winding::default() {
@@ -165,11 +196,8 @@ pub fn inward_warning(triangles: &[Triangle], winding: Winding, scale: f32) -> O
     .field(field)
     .with_label("faces point inward")
     .with_help(help);
-    if scale < 0.0 {
-        d = d.with_note(format!(
-            "its scale {} mirrors the mesh, which turns its faces inside out",
-            crate::diagnostic::num(scale)
-        ));
+    if let Some(note) = note {
+        d = d.with_note(note);
     }
     Some(d)
 }

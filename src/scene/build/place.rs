@@ -15,6 +15,7 @@ use crate::diagnostic::Diagnostic;
 use crate::error::ErrorKind;
 use crate::factory;
 use crate::geom::transform::{Step, Transform};
+use crate::geom::winding::{self, Orientation};
 use crate::geom::{Shape, Sphere, Triangle};
 use crate::scene::format::{Maybe, ObjectDef, SceneDef, ShaderRef, TransformDef, Vec3Def};
 use crate::scene::{Object, ScenePath};
@@ -23,9 +24,9 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-/// A mesh read for instances (with its skipped, total and "is empty" counts for the
-/// warnings), or why it could not be.
-type Loaded = Result<(Arc<MeshPrototype>, (usize, usize, bool)), Diagnostic>;
+/// A mesh read for instances (with its skipped, total and "is empty" counts and its
+/// orientation in object space, for the warnings), or why it could not be.
+type Loaded = Result<(Arc<MeshPrototype>, (usize, usize, bool), Orientation), Diagnostic>;
 
 /// How often each OBJ file is placed, and the meshes read for instances, by canonical path.
 #[derive(Debug, Default)]
@@ -277,11 +278,18 @@ impl Builder<'_> {
                     import.triangles,
                     import.mesh.is_empty(),
                 );
-                (Arc::new(MeshPrototype::new(import.mesh)), counts)
+                // Once per file and settings, not per placement (a closed-mesh test
+                // hashes every edge).
+                let orientation = winding::orientation(&import.mesh.triangles);
+                (
+                    Arc::new(MeshPrototype::new(import.mesh)),
+                    counts,
+                    orientation,
+                )
             })
         });
-        let (proto, counts) = match loaded {
-            Ok((p, c)) => (p.clone(), *c),
+        let (proto, counts, orientation) = match loaded {
+            Ok((p, c, o)) => (p.clone(), *c, *o),
             Err(e) => {
                 let e = e.clone().within(path);
                 self.findings.push(e);
@@ -293,6 +301,7 @@ impl Builder<'_> {
         let legacy = Transform::translation(DVec3::from(*offset))
             .after(&Transform::uniform_scale(f64::from(scale)));
         let to_world = Transform::translation(-self.origin).after(&user.after(&legacy));
+        self.warn_instance_faces_inward(orientation, shader_id, settings, scale, &user, path);
         let placed = match Instance::new(proto, to_world) {
             Some(i) => i,
             // A scale of 0 collapses the mesh to a point (the scale's warning says so).
@@ -320,6 +329,43 @@ impl Builder<'_> {
             }),
             Some(resolved),
         ))
+    }
+}
+
+impl Builder<'_> {
+    /// The faces-inward warning of [`Builder::mesh`] for an instance: its mesh's
+    /// orientation in object space (`orientation`), turned inside out when the placement
+    /// mirrors it (the determinant of `p * scale` followed by `user` is negative).
+    fn warn_instance_faces_inward(
+        &mut self,
+        orientation: Orientation,
+        shader: crate::shade::ShaderId,
+        settings: factory::obj_attrs::MeshSettings,
+        scale: f32,
+        user: &Transform,
+        path: &ScenePath,
+    ) {
+        // At scale 0 the mesh collapses to a point, which the scale's warning says.
+        if scale == 0.0 || !winding::shader_tells_sides(&self.table, shader) {
+            return;
+        }
+        let (by_scale, by_user) = (scale < 0.0, user.matrix().determinant() < 0.0);
+        let note = match (by_scale, by_user) {
+            (true, false) => Some(format!(
+                "its scale {} mirrors the mesh, which turns its faces inside out",
+                crate::diagnostic::num(scale)
+            )),
+            (false, true) => Some(
+                "its transform mirrors the mesh (its determinant is negative), which turns its \
+                 faces inside out"
+                    .to_string(),
+            ),
+            _ => None,
+        };
+        let placed = orientation.placed(by_scale != by_user);
+        if let Some(w) = winding::inward_warning_of(placed, settings.winding, note) {
+            self.findings.push(w.within(path));
+        }
     }
 }
 
