@@ -630,7 +630,8 @@ pub enum ObjectDef {
         #[serde(default)]
         uv: MeshUv,
         /// Steps applied after `scale` and `offset`, in list order (README, "Transforms").
-        /// A mesh with a transform, or whose file is placed more than once, is an instance:
+        /// A mesh with a transform, or whose file is placed more than once with the same
+        /// `winding`, `normals` and `uv`, is an instance:
         /// its file is read and its BVH built once, however often it is placed.
         /// Default: none.
         #[serde(default, skip_serializing_if = "Vec::is_empty")]

@@ -3,7 +3,7 @@
 //! mesh read once.
 //!
 //! A mesh is an instance when it has a transform other than the identity or when its file
-//! (by canonical path) is placed more than once; a lone placement without a transform is
+//! (by canonical path) is placed more than once with the same winding, normals and UVs; a lone placement without a transform is
 //! stored in world space as the original did, so the original's scenes render as before.
 //! An instance's map is composed in f64, in this order: the original's `p * scale +
 //! offset`, then the transform's steps in list order, then the move into the rendering
@@ -28,10 +28,12 @@ use std::sync::Arc;
 /// orientation in object space, for the warnings), or why it could not be.
 type Loaded = Result<(Arc<MeshPrototype>, (usize, usize, bool), Orientation), Diagnostic>;
 
-/// How often each OBJ file is placed, and the meshes read for instances, by canonical path.
+/// How often each OBJ file is placed with each settings, and the meshes read for
+/// instances, by canonical path and settings (winding, normals and UVs change what is
+/// read, so only placements that agree on all three can share one mesh).
 #[derive(Debug, Default)]
 pub(super) struct Places {
-    count: HashMap<PathBuf, usize>,
+    count: HashMap<(PathBuf, String), usize>,
     loaded: HashMap<(PathBuf, String), Loaded>,
 }
 
@@ -41,16 +43,26 @@ fn key(path: &Path) -> PathBuf {
 }
 
 impl Places {
-    /// Counts the placements of each mesh file of `def`.
+    /// Counts the placements of each mesh file and settings of `def`.
     pub(super) fn count(def: &SceneDef, base_dir: &Path) -> Self {
         let mut count = HashMap::new();
         for o in &def.objects {
             if let ObjectDef::Mesh {
                 file: Maybe::Present(f),
+                winding,
+                normals,
+                uv,
                 ..
             } = o
             {
-                *count.entry(key(&base_dir.join(f))).or_insert(0) += 1;
+                let settings = factory::obj_attrs::MeshSettings {
+                    winding: *winding,
+                    normals: *normals,
+                    uv: *uv,
+                };
+                *count
+                    .entry(shared_key(&base_dir.join(f), settings))
+                    .or_insert(0) += 1;
             }
         }
         Self {
@@ -58,6 +70,11 @@ impl Places {
             loaded: HashMap::new(),
         }
     }
+}
+
+/// The key of a mesh that placements may share: its file's key and its settings.
+fn shared_key(path: &Path, settings: factory::obj_attrs::MeshSettings) -> (PathBuf, String) {
+    (key(path), format!("{settings:?}"))
 }
 
 fn steps(transform: &[TransformDef]) -> Vec<Step> {
@@ -215,9 +232,10 @@ impl Builder<'_> {
         path: &ScenePath,
     ) -> Option<(Option<Object>, Option<PathBuf>)> {
         let joined = file.as_option().map(|f| self.base_dir.join(f));
-        let lone = joined
-            .as_deref()
-            .is_none_or(|j| self.places.count.get(&key(j)).copied().unwrap_or(0) <= 1);
+        let lone = joined.as_deref().is_none_or(|j| {
+            let n = self.places.count.get(&shared_key(j, settings));
+            n.copied().unwrap_or(0) <= 1
+        });
         let user = Transform::try_from_steps(&steps(transform));
         if lone && user.as_ref().is_ok_and(Transform::is_identity) {
             return None;
@@ -264,7 +282,7 @@ impl Builder<'_> {
             return Some((None, None));
         };
         // One mesh per file and settings (winding, normals and UVs change what is read).
-        let key = (key(&resolved), format!("{settings:?}"));
+        let key = shared_key(&resolved, settings);
         let loaded = self.places.loaded.entry(key).or_insert_with(|| {
             let args = factory::obj::ObjArgs {
                 file: Some(resolved.clone()),
