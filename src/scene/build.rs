@@ -625,7 +625,7 @@ impl Builder<'_> {
             scale,
             offset,
             shader,
-            transform,
+            transform: _,
             winding,
             normals,
             uv,
@@ -636,9 +636,7 @@ impl Builder<'_> {
                 normals: *normals,
                 uv: *uv,
             };
-            if let Some(placed) =
-                self.instance(file, *scale, offset, shader, transform, settings, path)
-            {
+            if let Some(placed) = self.instance(o, path) {
                 return placed;
             }
             return self.mesh(file, *scale, offset, shader, settings, path);

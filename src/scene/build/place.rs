@@ -17,7 +17,7 @@ use crate::factory;
 use crate::geom::transform::{Step, Transform};
 use crate::geom::winding::{self, Orientation};
 use crate::geom::{Shape, Sphere, Triangle};
-use crate::scene::format::{Maybe, ObjectDef, SceneDef, ShaderRef, TransformDef, Vec3Def};
+use crate::scene::format::{Maybe, ObjectDef, SceneDef, TransformDef, Vec3Def};
 use crate::scene::{Object, ScenePath};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -219,18 +219,33 @@ impl Builder<'_> {
         checked.map_err(|e| self.report(e, path)).ok()
     }
 
-    /// A mesh placed as an instance, or `None` when it is stored in world space as before:
-    /// a lone placement whose transform is empty or exactly the identity.
+    /// Mesh `o` placed as an instance, or `None` when it is stored in world space as
+    /// before (a lone placement whose transform is empty or exactly the identity) or is
+    /// not a mesh.
     pub(super) fn instance(
         &mut self,
-        file: &Maybe<String>,
-        scale: f32,
-        offset: &Maybe<Vec3Def>,
-        shader: &Maybe<ShaderRef>,
-        transform: &[TransformDef],
-        settings: factory::obj_attrs::MeshSettings,
+        o: &ObjectDef,
         path: &ScenePath,
     ) -> Option<(Option<Object>, Option<PathBuf>)> {
+        let ObjectDef::Mesh {
+            file,
+            scale,
+            offset,
+            shader,
+            transform,
+            winding,
+            normals,
+            uv,
+        } = o
+        else {
+            return None;
+        };
+        let scale = *scale;
+        let settings = factory::obj_attrs::MeshSettings {
+            winding: *winding,
+            normals: *normals,
+            uv: *uv,
+        };
         let joined = file.as_option().map(|f| self.base_dir.join(f));
         let lone = joined.as_deref().is_none_or(|j| {
             let n = self.places.count.get(&shared_key(j, settings));
