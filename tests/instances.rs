@@ -345,3 +345,78 @@ fn a_placement_at_scale_zero_is_left_out_with_the_scales_warning() {
     let codes: Vec<&str> = loaded.warnings.iter().map(|w| w.code.as_str()).collect();
     assert_eq!(codes, ["nonpositive_scale"]);
 }
+
+/// A scene of `objects` beside a copy of the counter-clockwise test cube, under a Phong
+/// shader that lights only the front.
+fn cube_scene(objects: &str, name: &str) -> PathBuf {
+    let dir = common::scratch("instances", name);
+    std::fs::copy(root().join("models/cube-ccw.obj"), dir.join("cube.obj")).unwrap();
+    let text = format!(
+        "Scene(camera: (position: (0, 0, -10), look_at: (0, 0, 0), up: (0, 1, 0), distance: 1, \
+         width: 1, height: 1), image: (width: 8, height: 6), lights: [Point(position: (0, 5, \
+         -5), color: (1, 1, 1))], shaders: {{\"lit\": Phong(inner: SingleColor((1, 1, 1)), \
+         ambient: (0.1, 0.1, 0.1), diffuse: 0.8, specular: 0, shininess: 1)}}, objects: \
+         [{objects}])"
+    );
+    let path = dir.join("scene.ron");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn an_instance_warns_of_inward_faces_with_its_mirroring_transform_counted() {
+    let path = cube_scene(
+        "Mesh(file: \"cube.obj\", offset: (0, 0, 0), shader: \"lit\", winding: \
+         CounterClockwise, transform: [Translate((1, 0, 0))]), Mesh(file: \"cube.obj\", offset: \
+         (0, 0, 0), shader: \"lit\", winding: CounterClockwise, transform: [Scale((-1, 1, 1))]), \
+         Mesh(file: \"cube.obj\", scale: -1, offset: (0, 0, 0), shader: \"lit\", winding: \
+         CounterClockwise, transform: [Scale((1, 1, -1))]), Mesh(file: \"cube.obj\", offset: (0, \
+         0, 3), shader: \"lit\", transform: [Translate((0, 1, 0))])",
+        "inward",
+    );
+    let loaded = ronray::scene::load(&path).unwrap();
+    assert!(
+        loaded
+            .scene
+            .objects
+            .iter()
+            .all(|o| matches!(o.shape, Shape::Instance(_)))
+    );
+    let inward: Vec<_> = loaded
+        .warnings
+        .iter()
+        .filter(|w| w.code.as_str() == "faces_inward")
+        .collect();
+    // Read right and not mirrored: none; mirrored by its transform: one, which says so;
+    // mirrored twice (scale and transform): none; read with the wrong winding: one.
+    assert_eq!(inward.len(), 2, "{inward:#?}");
+    assert_eq!(inward[0].path.to_string(), "objects[1].winding");
+    assert!(
+        inward[0]
+            .notes
+            .iter()
+            .any(|n| n.contains("transform mirrors")),
+        "{inward:#?}"
+    );
+    assert_eq!(inward[1].path.to_string(), "objects[3].file");
+    assert!(inward[1].notes.is_empty(), "{inward:#?}");
+}
+
+#[test]
+fn one_file_placed_once_per_settings_is_not_an_instance() {
+    let path = cube_scene(
+        "Mesh(file: \"cube.obj\", offset: (0, 0, 0), shader: \"lit\", winding: \
+         CounterClockwise), Mesh(file: \"cube.obj\", offset: (3, 0, 0), shader: \"lit\", \
+         winding: CounterClockwise, uv: FromFile), Mesh(file: \"cube.obj\", offset: (-3, 0, 0), \
+         shader: \"lit\", winding: CounterClockwise, uv: FromFile)",
+        "settings",
+    );
+    let scene = load(&path);
+    let kinds: Vec<bool> = scene
+        .objects
+        .iter()
+        .map(|o| matches!(o.shape, Shape::Instance(_)))
+        .collect();
+    // The first reads the file alone; the other two share one mesh.
+    assert_eq!(kinds, [false, true, true]);
+}
