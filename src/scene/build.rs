@@ -969,11 +969,12 @@ fn light_inside(light: &Light, shape: &Shape) -> bool {
         Shape::Sphere(s) => points
             .iter()
             .all(|&p| (p - s.center()).length() + margin < s.radius()),
+        // The box first: the closedness test hashes every edge, and most lights are
+        // outside most meshes' boxes.
         Shape::Mesh(m) => {
-            m.is_closed()
-                && points
-                    .iter()
-                    .all(|&p| m.bounds().contains(p) && m.contains_point(p))
+            points.iter().all(|&p| m.bounds().contains(p))
+                && m.is_closed()
+                && points.iter().all(|&p| m.contains_point(p))
         }
         _ => false,
     }
