@@ -27,7 +27,7 @@ fn world(text: &str) -> (Scene, Accel) {
 
 /// The colour seen along a ray, with the tracer of mirrors and glass.
 fn trace(scene: &Scene, accel: &Accel, origin: Vec3, dir: Vec3) -> (Color, RayCounts) {
-    let tracer = Tracer::<Robust, true>::new(scene, accel);
+    let tracer = Tracer::<Robust>::new(scene, accel);
     let mut counts = RayCounts::default();
     let ray = ronray::geom::Ray::new(origin, dir.normalize());
     let c = tracer.trace(&ray, &mut counts, &mut Scratch::default());
@@ -377,7 +377,7 @@ fn no_pixel_casts_more_than_the_plan_bounds() {
         scene.image.height = 30;
         let accel = Accel::build(&mut scene.objects, SplitMethod::default());
         let b = scene.plan.rays_per_pixel;
-        let tracer = Tracer::<Robust, true>::new(&scene, &accel);
+        let tracer = Tracer::<Robust>::new(&scene, &accel);
         let mut scratch = Scratch::default();
         for py in 0..30 {
             for px in 0..40 {

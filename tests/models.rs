@@ -278,12 +278,11 @@ fn worst_angle(text: &str, normals: Normals) -> f32 {
         let t = &m.mesh.triangles[k];
         let (p, e) = t.hit_point(h.bary);
         let flat = ronray::geom::SurfaceHit::new(p, e, t.normal(), h.bary);
-        let hit = if m.mesh.attrs.is_empty() {
-            flat
-        } else {
-            m.mesh.attrs.surface(t, k, h.bary, flat)
-        };
-        let angle = hit.shading_normal.angle_between(p.normalize()).to_degrees();
+        let hit = m.mesh.attrs.surface(t, k, h.bary, flat);
+        let angle = hit
+            .shading_normal()
+            .angle_between(p.normalize())
+            .to_degrees();
         worst = worst.max(angle);
     }
     assert!(hits > 2500, "{hits}");
@@ -358,10 +357,12 @@ fn no_black_facets_at_the_shadow_terminator() {
             };
             let object = &scene.objects[isect.object as usize];
             assert!(matches!(object.shape, Shape::Mesh(_)));
-            let hit = object.shape.surface(&isect, &ray, false);
+            let hit = object
+                .shape
+                .surface::<ronray::geom::Smooth>(&isect, &ray, false);
             let l = (light - hit.point).normalize();
             // Lit by the shading normal, clearly (a diffuse term of at least 2 %).
-            if hit.shading_normal.dot(l) < 0.02 {
+            if hit.shading_normal().dot(l) < 0.02 {
                 continue;
             }
             lit_by_smooth += 1;

@@ -18,7 +18,7 @@ use super::{Layer, nearest_triangle, permute_in_place};
 use crate::geom::numerics::{Kernel, TriangleRay};
 use crate::geom::robust::gamma;
 use crate::geom::transform::Transform;
-use crate::geom::{Aabb, Intersection, Mesh, Ray, RayQuery, Shape, SurfaceHit, Triangle};
+use crate::geom::{Aabb, Intersection, Mesh, Ray, RayQuery, Shading, Shape, SurfaceHit, Triangle};
 use crate::scene::Object;
 use glam::{DMat3, DVec3, Mat3, Vec3};
 use std::sync::Arc;
@@ -273,15 +273,13 @@ impl Instance {
     /// object-space record (with the mesh's corner normals and UVs, if it has them) mapped
     /// out.
     #[must_use]
-    pub fn surface(&self, isect: &Intersection) -> SurfaceHit {
+    pub fn surface<S: Shading>(&self, isect: &Intersection, needs_uv: bool) -> SurfaceHit<S> {
         let k = isect.triangle as usize;
         let mesh = &self.prototype.mesh;
         let t = &mesh.triangles[k];
         let (p, p_err) = t.hit_point(isect.bary);
-        let mut local = SurfaceHit::new(p, p_err, t.normal(), isect.bary);
-        if !mesh.attrs.is_empty() {
-            local = mesh.attrs.surface(t, k, isect.bary, local);
-        }
+        let flat = SurfaceHit::new(p, p_err, t.normal(), isect.bary);
+        let local = S::mesh(&mesh.attrs, t, k, isect.bary, flat, needs_uv);
         let w = &self.to_world;
         let point = w.point(local.point);
         // The object-space error carried through the map, the map's own rounding, and the
@@ -292,12 +290,15 @@ impl Instance {
         let point_error = carried + own + (w.abs_m * back) * (1.0 + gamma(3));
         let out = |n: Vec3| (self.normals * n).try_normalize().unwrap_or(Vec3::Y);
         let normal = out(local.normal);
-        let mut hit = SurfaceHit::new(point, point_error, normal, local.uv);
-        if !mesh.attrs.is_empty() {
-            hit.shading_normal = out(local.shading_normal);
-            hit.shadow_lift = w.m * local.shadow_lift;
+        let hit = S::flat(SurfaceHit::new(point, point_error, normal, local.uv));
+        if mesh.attrs.is_empty() {
+            hit
+        } else {
+            SurfaceHit {
+                shading: local.shading.map(out, |lift| w.m * lift),
+                ..hit
+            }
         }
-        hit
     }
 }
 
@@ -560,7 +561,9 @@ mod tests {
                         } else {
                             disagree += 1;
                         }
-                        let s = objects[0].shape.surface(&h, &ray, false);
+                        let s = objects[0]
+                            .shape
+                            .surface::<crate::geom::Flat>(&h, &ray, false);
                         let p = ray.at(h.t);
                         assert!(
                             ((s.point - p).abs())

@@ -21,7 +21,7 @@ pub mod vertex_attrs;
 pub mod winding;
 
 pub use bbox::Aabb;
-pub use hit::{Intersection, SurfaceHit};
+pub use hit::{Flat, Intersection, Shading, Smooth, SurfaceHit};
 pub use mesh::Mesh;
 pub use plane::Plane;
 pub use ray::{Ray, RayQuery};
@@ -49,33 +49,42 @@ pub enum Shape {
 
 impl Shape {
     /// The surface record of a hit on this shape (the UV only if `needs_uv`): the hit
-    /// point with its error bound, the normal and the UV the shaders read.
+    /// point with its error bound, the normal and the UV the shaders read, and with
+    /// [`Smooth`] a mesh's shading normal and shadow lift from its corner normals.
     #[inline]
     #[must_use]
-    pub fn surface(&self, isect: &Intersection, ray: &Ray, needs_uv: bool) -> SurfaceHit {
+    pub fn surface<S: Shading>(
+        &self,
+        isect: &Intersection,
+        ray: &Ray,
+        needs_uv: bool,
+    ) -> SurfaceHit<S> {
         match self {
             Shape::Plane(p) => {
                 let (point, point_error) = p.hit_point(ray, isect.t);
                 let uv = if needs_uv { p.uv(point) } else { Vec2::ZERO };
-                SurfaceHit::new(point, point_error, p.normal(), uv)
+                S::flat(SurfaceHit::new(point, point_error, p.normal(), uv))
             }
             Shape::Sphere(s) => {
                 let (point, point_error) = s.hit_point(ray, isect.t);
                 let normal = s.normal(point);
                 let uv = if needs_uv { s.uv(normal) } else { Vec2::ZERO };
-                SurfaceHit::new(point, point_error, normal, uv)
+                S::flat(SurfaceHit::new(point, point_error, normal, uv))
             }
-            Shape::Triangle(t) => triangle_surface(t, isect),
+            Shape::Triangle(t) => S::flat(triangle_surface(t, isect)),
             Shape::Mesh(m) => {
                 let k = isect.triangle as usize;
-                let hit = triangle_surface(&m.triangles[k], isect);
-                if m.attrs.is_empty() {
-                    hit
-                } else {
-                    m.attrs.surface(&m.triangles[k], k, isect.bary, hit)
-                }
+                let t = &m.triangles[k];
+                S::mesh(
+                    &m.attrs,
+                    t,
+                    k,
+                    isect.bary,
+                    triangle_surface(t, isect),
+                    needs_uv,
+                )
             }
-            Shape::Instance(i) => i.surface(isect),
+            Shape::Instance(i) => i.surface(isect, needs_uv),
         }
     }
 

@@ -6,14 +6,14 @@
 //! ([`VertexAttrs::permute`]). A mesh without them (the default: flat shading, the
 //! barycentrics as UV) holds two empty vectors and pays one branch per hit.
 //!
-//! Smooth shading changes only the normal lighting uses ([`SurfaceHit::shading_normal`]).
+//! Smooth shading changes only the normal lighting uses ([`SurfaceHit::shading_normal`], [`Smooth`]).
 //! Shadow rays still leave through the robust offset along the geometric normal, but from
 //! a point lifted towards the curved surface the corner normals describe (Hanika, "Hacking
 //! the Shadow Terminator", Ray Tracing Gems II, 2021): without the lift, a facet lit by its
 //! smooth normal but turned away from the light by its geometric one casts its shadow rays
 //! into the mesh and comes out black (the "shadow terminator" problem).
 
-use super::hit::SurfaceHit;
+use super::hit::{Shading, Smooth, SurfaceHit};
 use super::robust::gamma;
 use super::triangle::Triangle;
 use glam::{Vec2, Vec3};
@@ -48,17 +48,32 @@ impl VertexAttrs {
         gather(&mut self.uvs, order);
     }
 
+    /// The interpolated UV of triangle `k` hit at `bary`, if the mesh has corner UVs.
+    #[inline]
+    #[must_use]
+    pub fn uv(&self, k: usize, bary: Vec2) -> Option<Vec2> {
+        let uv = self.uvs.get(k)?;
+        let w = Vec3::new(1.0 - bary.x - bary.y, bary.x, bary.y);
+        Some(uv[0] * w.x + uv[1] * w.y + uv[2] * w.z)
+    }
+
     /// The surface record `flat` (of triangle `k`, `t`, hit at `bary`) with this mesh's
     /// attributes: the interpolated UV and the smooth shading normal with its shadow lift.
     #[inline]
     #[must_use]
-    pub fn surface(&self, t: &Triangle, k: usize, bary: Vec2, flat: SurfaceHit) -> SurfaceHit {
-        let mut hit = flat;
-        let w = Vec3::new(1.0 - bary.x - bary.y, bary.x, bary.y);
-        if let Some(uv) = self.uvs.get(k) {
-            hit.uv = uv[0] * w.x + uv[1] * w.y + uv[2] * w.z;
+    pub fn surface(
+        &self,
+        t: &Triangle,
+        k: usize,
+        bary: Vec2,
+        flat: SurfaceHit,
+    ) -> SurfaceHit<Smooth> {
+        let mut hit = Smooth::flat(flat);
+        if let Some(uv) = self.uv(k, bary) {
+            hit.uv = uv;
         }
         if let Some(n) = self.normals.get(k) {
+            let w = Vec3::new(1.0 - bary.x - bary.y, bary.x, bary.y);
             smooth(&mut hit, t, n, w);
         }
         hit
@@ -68,7 +83,7 @@ impl VertexAttrs {
 /// Sets the shading normal and the shadow lift of `hit` from the corner normals `n`
 /// (weights `w` of the corners).
 #[inline]
-fn smooth(hit: &mut SurfaceHit, t: &Triangle, n: &[Vec3; 3], w: Vec3) {
+fn smooth(hit: &mut SurfaceHit<Smooth>, t: &Triangle, n: &[Vec3; 3], w: Vec3) {
     let ng = hit.normal;
     let interpolated = n[0] * w.x + n[1] * w.y + n[2] * w.z;
     // The corners' normals are turned to the geometric normal's side, which the mesh's
@@ -82,7 +97,7 @@ fn smooth(hit: &mut SurfaceHit, t: &Triangle, n: &[Vec3; 3], w: Vec3) {
     if ns == Vec3::ZERO || !ns.is_finite() {
         return;
     }
-    hit.shading_normal = ns;
+    hit.shading.normal = ns;
     // Hanika's lift: the hit point projected onto each corner's tangent plane, where it
     // lies below it, and those projections blended with the barycentrics.
     let p = hit.point;
@@ -95,7 +110,7 @@ fn smooth(hit: &mut SurfaceHit, t: &Triangle, n: &[Vec3; 3], w: Vec3) {
         }
     }
     if lift.is_finite() && lift != Vec3::ZERO {
-        hit.shadow_lift = lift;
+        hit.shading.lift = lift;
         // `p - v` and its dot product round at the scale of the corners.
         let scale = p.abs().max(t.a.abs().max(t.b.abs()).max(t.c.abs()));
         hit.point_error += scale * gamma(6) + lift.abs() * gamma(4);
@@ -125,8 +140,8 @@ mod tests {
         let bary = Vec2::new(0.25, 0.5);
         let hit = attrs.surface(&t, 0, bary, flat(&t, bary));
         assert_eq!(hit.uv, Vec2::new(0.5, 2.0));
-        assert_eq!(hit.shading_normal, hit.normal);
-        assert_eq!(hit.shadow_lift, Vec3::ZERO);
+        assert_eq!(hit.shading.normal, hit.normal);
+        assert_eq!(hit.shading.lift, Vec3::ZERO);
     }
 
     #[test]
@@ -140,8 +155,8 @@ mod tests {
         let bary = Vec2::new(0.3, 0.3);
         let f = flat(&t, bary);
         let hit = attrs.surface(&t, 0, bary, f);
-        assert!(hit.shading_normal.abs_diff_eq(f.normal, 1e-7));
-        assert!(hit.shadow_lift.length() < 1e-6, "{}", hit.shadow_lift);
+        assert!(hit.shading.normal.abs_diff_eq(f.normal, 1e-7));
+        assert!(hit.shading.lift.length() < 1e-6, "{}", hit.shading.lift);
         assert_eq!((hit.point, hit.uv), (f.point, f.uv));
     }
 
@@ -158,14 +173,14 @@ mod tests {
         };
         let centre = Vec2::splat(1.0 / 3.0);
         let hit = attrs.surface(&t, 0, centre, flat(&t, centre));
-        assert!(hit.shadow_lift.dot(ng) > 0.01, "{}", hit.shadow_lift);
+        assert!(hit.shading.lift.dot(ng) > 0.01, "{}", hit.shading.lift);
         let (o, _) = hit.shadow_origin(hit.point + ng);
         assert!((o - hit.point).dot(ng) > 0.0);
         // Towards the back, shadow rays leave from the hit point itself.
         assert_eq!(hit.shadow_origin(hit.point - ng).0, hit.point);
         let corner = Vec2::ZERO;
         let at_a = attrs.surface(&t, 0, corner, flat(&t, corner));
-        assert_eq!(at_a.shadow_lift, Vec3::ZERO);
+        assert_eq!(at_a.shading.lift, Vec3::ZERO);
     }
 
     #[test]
@@ -178,7 +193,7 @@ mod tests {
         };
         let bary = Vec2::new(0.2, 0.2);
         let hit = attrs.surface(&t, 0, bary, flat(&t, bary));
-        assert_eq!(hit.shading_normal, t.normal());
+        assert_eq!(hit.shading.normal, t.normal());
     }
 
     #[test]

@@ -14,7 +14,7 @@ use super::tracer::Tracer;
 use crate::accel::{Accel, Scratch, SplitMethod};
 use crate::geom::numerics::{Kernel, Numerics, Robust};
 use crate::geom::robust::{next_float_up, offset_ray_origin};
-use crate::geom::{Ray, SurfaceHit, Triangle};
+use crate::geom::{Ray, Shading, Smooth, SurfaceHit, Triangle};
 use crate::scene::Scene;
 use crate::shade::{Color, LightVisibility};
 use glam::Vec3;
@@ -23,8 +23,8 @@ use rayon::prelude::*;
 /// Every light reaches every point.
 struct NoShadows;
 
-impl LightVisibility for NoShadows {
-    fn is_visible(&mut self, _: &SurfaceHit, _: Vec3, _: Vec3) -> bool {
+impl<S: Shading> LightVisibility<S> for NoShadows {
+    fn is_visible(&mut self, _: &SurfaceHit<S>, _: Vec3, _: Vec3) -> bool {
         true
     }
 }
@@ -41,7 +41,8 @@ pub fn trace_unshadowed<K: Kernel>(
         return (scene.background, None);
     };
     let object = &scene.objects[isect.object as usize];
-    let hit = object.shape.surface(&isect, ray, true);
+    // The record the renderer's tracer (every effect) builds.
+    let hit = object.shape.surface::<Smooth>(&isect, ray, true);
     let c = scene
         .shaders
         .shade(object.shader, &hit, ray.dir, &scene.lights, &mut NoShadows);
@@ -104,7 +105,8 @@ pub fn only_self_blocks<K: Kernel>(
         return false;
     };
     let object = &objects[isect.object as usize];
-    let hit = object.shape.surface(&isect, ray, true);
+    // The record the renderer's tracer (every effect) builds.
+    let hit = object.shape.surface::<Smooth>(&isect, ray, true);
     // The side of the surface the viewer sees (what a two-sided shader lights).
     let n = if hit.normal.dot(ray.dir) > 0.0 {
         -hit.normal

@@ -6,6 +6,7 @@
 pub mod acne;
 pub mod adaptive;
 pub(crate) mod camera;
+pub mod effects;
 pub(crate) mod error;
 pub(crate) mod image;
 pub mod limits;
@@ -113,15 +114,12 @@ pub fn render_region(
     region
         .check_within(scene.image.width, scene.image.height)
         .map_err(|message| RenderError::Region { message })?;
-    let secondary = tracer::needs_secondary(scene);
-    crate::with_kernel!(options.numerics, K => if secondary {
-        render_with::<K, true>(scene, accel, options, region)
-    } else {
-        render_with::<K, false>(scene, accel, options, region)
+    crate::with_tracer!(options.numerics, scene.plan.tracer(), K, E => {
+        render_with::<K, E>(scene, accel, options, region)
     })
 }
 
-fn render_with<K: Kernel, const SECONDARY: bool>(
+fn render_with<K: Kernel, E: effects::Effects>(
     scene: &Scene,
     accel: &Accel,
     options: &RenderOptions,
@@ -138,7 +136,7 @@ fn render_with<K: Kernel, const SECONDARY: bool>(
     let (width, height) = (region.width(), region.height());
     let (x0, y0) = (region.x0, region.y0);
     let encoder = image::Encoder::new(scene.image.transfer);
-    let tracer = Tracer::<K, SECONDARY>::new(scene, accel);
+    let tracer = Tracer::<K, E>::new(scene, accel);
     let progress = progress::Progress::new(options.progress, height);
     let row_bytes = width as usize * 3;
     let mut pixels = vec![0u8; row_bytes * height as usize];

@@ -5,10 +5,11 @@
 //! (Phong, for lights in front of the surface), leave the surface through
 //! [`offset_ray_origin`], and stop at the first blocker.
 //!
-//! Secondary rays (mirrors, glass) exist only in the tracer compiled with
-//! `SECONDARY = true`, which [`super::render`] picks when the scene's effect plan calls for
-//! them: a scene without mirrors or glass runs a tracer with no generation count and no
-//! medium to track. A spawned ray is one generation deeper than the ray that hit (camera
+//! The tracer is compiled for the [`Effects`] the scene's effect plan calls for
+//! ([`super::effects`]; [`super::render`] picks it): secondary rays (mirrors, glass) exist
+//! only in a tracer with `SECONDARY`, so a scene without mirrors or glass runs one with no
+//! generation count and no medium to track; area lights only with `AREA_LIGHTS`; shading
+//! normals and shadow lifts only with smooth shading. A spawned ray is one generation deeper than the ray that hit (camera
 //! rays are generation 0); one beyond the scene's ray depth is black and not cast.
 //!
 //! Spheres are seen only from outside (contracts.md), except refractive ones: a ray that
@@ -16,12 +17,13 @@
 //! out through the sphere's far side. Glass is modelled in air: entering or leaving is read
 //! from the side of the surface's normal, so nested or touching glass objects are not.
 
+use super::effects::{All, Effects, PlannedKernel};
 use super::sampler::Sampler;
 use super::stats::RayCounts;
 use crate::accel::{Accel, Scratch};
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::{EPS, offset_ray_origin};
-use crate::geom::{Intersection, Ray, Shape, SurfaceHit};
+use crate::geom::{Intersection, Ray, Shading, Shape, SurfaceHit};
 use crate::scene::Scene;
 use crate::shade::{Color, LightVisibility, Spawn};
 use glam::{Vec2, Vec3};
@@ -53,10 +55,10 @@ pub fn check_ray_depth(depth: u32) -> Result<u32, crate::diagnostic::Diagnostic>
     Ok(depth)
 }
 
-/// Traces rays through a built scene, with the numerical methods of kernel `K`; with
-/// `SECONDARY`, also the reflection and refraction rays of mirrors and glass.
+/// Traces rays through a built scene, with the numerical methods of kernel `K` and the
+/// code of effects `E` (by default all of them: a tracer for any scene).
 #[derive(Debug)]
-pub struct Tracer<'a, K: Kernel, const SECONDARY: bool = false> {
+pub struct Tracer<'a, K: Kernel, E: Effects = All> {
     scene: &'a Scene,
     accel: &'a Accel,
     sampler: Sampler,
@@ -65,7 +67,7 @@ pub struct Tracer<'a, K: Kernel, const SECONDARY: bool = false> {
     ray_depth: u32,
     /// The refractive sphere the camera is inside, if any.
     eye_inside: Option<u32>,
-    kernel: std::marker::PhantomData<K>,
+    kernel: std::marker::PhantomData<(K, E)>,
 }
 
 /// Camera rays count hits at any positive distance. (contracts.md says t >= EPS, which
@@ -83,17 +85,20 @@ struct RayState {
     inside: Option<u32>,
 }
 
-impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
+impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
     /// A tracer for `scene` with its acceleration structure.
     ///
     /// # Panics
-    /// If the scene spawns secondary rays and this tracer is not `SECONDARY` (it would
-    /// render mirrors and glass black): use [`super::render`], which picks the tracer.
+    /// If the scene calls for an effect `E` lacks (it would render mirrors and glass
+    /// black, miss area lights or shade smooth meshes flat): use [`super::render`], which
+    /// picks the tracer, or the default, [`All`].
     #[must_use]
     pub fn new(scene: &'a Scene, accel: &'a Accel) -> Self {
         assert!(
-            SECONDARY || !needs_secondary(scene),
-            "the scene has mirrors or glass: trace it with Tracer::<K, true>"
+            E::covers(scene.plan.tracer()),
+            "the scene calls for effects {:?}, the tracer has {:?}",
+            scene.plan.tracer(),
+            E::flags()
         );
         let img = &scene.image;
         let eye = scene.camera.position();
@@ -109,7 +114,7 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
             ),
             adaptive: img.adaptive,
             ray_depth: scene.ray_depth,
-            eye_inside: if SECONDARY {
+            eye_inside: if E::SECONDARY {
                 refractive_sphere_around(scene, eye)
             } else {
                 None
@@ -162,7 +167,7 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
         scratch: &mut Scratch,
     ) -> Option<Intersection> {
         let objects = &self.scene.objects;
-        let exit = if SECONDARY {
+        let exit = if E::SECONDARY {
             inside.and_then(|i| match &objects[i as usize].shape {
                 Shape::Sphere(s) => s.exit(ray, t_min).map(|t| Intersection {
                     t,
@@ -177,7 +182,7 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
         };
         let t_max = exit.map_or(f32::INFINITY, |e| e.t);
         self.accel
-            .intersect::<K>(objects, ray, t_min, t_max, scratch)
+            .intersect::<PlannedKernel<K, E>>(objects, ray, t_min, t_max, scratch)
             .or(exit)
     }
 
@@ -194,7 +199,7 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
         let objects = &self.scene.objects;
         let object = &objects[isect.object as usize];
         let needs = self.scene.shaders.needs(object.shader);
-        let hit = object.shape.surface(isect, ray, needs.uv);
+        let hit = object.shape.surface::<E::Shading>(isect, ray, needs.uv);
         let mut rays = Rays {
             tracer: self,
             counts,
@@ -219,19 +224,13 @@ impl<'a, K: Kernel, const SECONDARY: bool> Tracer<'a, K, SECONDARY> {
 /// the hit point itself and the original's `t >= EPS`.
 #[inline]
 #[must_use]
-pub fn secondary_origin<K: Kernel>(hit: &SurfaceHit, dir: Vec3) -> (Vec3, f32) {
+pub fn secondary_origin<K: Kernel>(hit: &SurfaceHit<impl Shading>, dir: Vec3) -> (Vec3, f32) {
     if K::NUMERICS.error_bound_offsets {
         let origin = offset_ray_origin(hit.point, hit.point_error, hit.normal, dir);
         (origin, f32::MIN_POSITIVE)
     } else {
         (hit.point, EPS)
     }
-}
-
-/// Whether the scene's effect plan has reflection or refraction rays.
-#[must_use]
-pub fn needs_secondary(scene: &Scene) -> bool {
-    scene.plan.secondary()
 }
 
 /// The first refractive sphere that holds `p` strictly inside.
@@ -252,8 +251,8 @@ fn refractive_sphere_around(scene: &Scene, p: Vec3) -> Option<u32> {
 }
 
 /// Casts the shadow and secondary rays of the shaders at one hit, counting them.
-struct Rays<'t, 'a, K: Kernel, const SECONDARY: bool> {
-    tracer: &'t Tracer<'a, K, SECONDARY>,
+struct Rays<'t, 'a, K: Kernel, E: Effects> {
+    tracer: &'t Tracer<'a, K, E>,
     counts: &'t mut RayCounts,
     scratch: &'t mut Scratch,
     /// The object hit.
@@ -268,14 +267,21 @@ struct Rays<'t, 'a, K: Kernel, const SECONDARY: bool> {
 /// The original's shadow-ray offset: triangle hit points moved 1e-4 along the normal.
 pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
 
-impl<K: Kernel, const SECONDARY: bool> LightVisibility for Rays<'_, '_, K, SECONDARY> {
+impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
+    const AREA_LIGHTS: bool = E::AREA_LIGHTS;
+
     #[inline]
     fn sample_key(&self) -> u64 {
         crate::light::sampling::ray_key(self.ray)
     }
 
     #[inline]
-    fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool {
+    fn is_visible(
+        &mut self,
+        hit: &SurfaceHit<E::Shading>,
+        normal: Vec3,
+        light_position: Vec3,
+    ) -> bool {
         self.counts.shadow += 1;
         let (origin, t_min) = if K::NUMERICS.error_bound_offsets {
             // From an origin pushed past the hit point's error bound no re-hit of the
@@ -300,10 +306,13 @@ impl<K: Kernel, const SECONDARY: bool> LightVisibility for Rays<'_, '_, K, SECON
         }
         let ray = Ray::new(origin, to_light / distance);
         let objects = &self.tracer.scene.objects;
-        let blocked = self
-            .tracer
-            .accel
-            .occluded::<K>(objects, &ray, t_min, distance, self.scratch);
+        let blocked = self.tracer.accel.occluded::<PlannedKernel<K, E>>(
+            objects,
+            &ray,
+            t_min,
+            distance,
+            self.scratch,
+        );
         if blocked {
             self.counts.shadow_blocked += 1;
         }
@@ -311,8 +320,8 @@ impl<K: Kernel, const SECONDARY: bool> LightVisibility for Rays<'_, '_, K, SECON
     }
 
     #[inline]
-    fn spawn(&mut self, hit: &SurfaceHit, dir: Vec3, kind: Spawn) -> Color {
-        if !SECONDARY {
+    fn spawn(&mut self, hit: &SurfaceHit<E::Shading>, dir: Vec3, kind: Spawn) -> Color {
+        if !E::SECONDARY {
             return Color::BLACK;
         }
         let generation = self.state.generation + 1;

@@ -77,6 +77,18 @@ pub struct RayBounds {
     pub refraction: u64,
 }
 
+/// The effects whose code the tracer of a scene needs ([`crate::render::effects`]): each
+/// one false only when nothing in the scene can call for it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TracerEffects {
+    /// Reflection or refraction rays are spawned.
+    pub secondary: bool,
+    /// A light is an area light (sphere or rectangle).
+    pub area_lights: bool,
+    /// A mesh (or an instance's mesh) has corner normals: smooth shading.
+    pub smooth: bool,
+}
+
 /// The effect plan of a scene.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct EffectPlan {
@@ -87,6 +99,9 @@ pub struct EffectPlan {
     pub ray_depth: u32,
     /// Upper bounds of the rays per pixel, by kind (saturating at 2^64 - 1).
     pub rays_per_pixel: RayBounds,
+    /// The tracer's effects (not printed: `inspect` shows the effects themselves).
+    #[serde(skip)]
+    pub tracer: TracerEffects,
 }
 
 impl EffectPlan {
@@ -95,6 +110,12 @@ impl EffectPlan {
     #[must_use]
     pub fn secondary(&self) -> bool {
         self.has(EffectKind::Reflection) || self.has(EffectKind::Refraction)
+    }
+
+    /// The effects the tracer must be compiled with.
+    #[must_use]
+    pub fn tracer(&self) -> TracerEffects {
+        self.tracer
     }
 
     /// Whether the plan has `effect`.
@@ -126,6 +147,15 @@ fn shader_words(def: &SceneDef, path: &ScenePath) -> String {
         Some(Maybe::Present(ShaderRef::Name(n))) => format!("shader \"{n}\""),
         Some(Maybe::Present(ShaderRef::Inline(s))) => format!("an inline {}", s.kind_name()),
         _ => "a shader of its list".to_owned(),
+    }
+}
+
+/// Whether hits on `shape` have a shading normal of their own (a mesh with corner normals).
+fn smooth_shaded(shape: &crate::geom::Shape) -> bool {
+    match shape {
+        crate::geom::Shape::Mesh(m) => !m.attrs.normals.is_empty(),
+        crate::geom::Shape::Instance(i) => !i.prototype.mesh.attrs.normals.is_empty(),
+        _ => false,
     }
 }
 
@@ -243,7 +273,16 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
         reflection: spawning_points.saturating_mul(u64::from(most.reflections)),
         refraction: spawning_points.saturating_mul(u64::from(most.refractions)),
     };
+    let tracer = TracerEffects {
+        secondary,
+        area_lights: input
+            .lights
+            .iter()
+            .any(|(l, _)| !matches!(l, Light::Point(_))),
+        smooth: input.objects.iter().any(|(o, _)| smooth_shaded(&o.shape)),
+    };
     EffectPlan {
+        tracer,
         effects,
         ray_depth: depth,
         rays_per_pixel: RayBounds {

@@ -5,8 +5,8 @@
 //! the sample is the light's centre and the term is exactly a point light's there.
 
 use super::{Color, LightVisibility, Phong};
-use crate::geom::SurfaceHit;
 use crate::geom::robust::unit_or_zero;
+use crate::geom::{Shading, SurfaceHit};
 use crate::light::Light;
 use glam::Vec3;
 
@@ -16,15 +16,15 @@ use glam::Vec3;
 // (a scene with only point lights pays nothing for area lights).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
-pub(super) fn area_light_terms(
+pub(super) fn area_light_terms<S: Shading>(
     p: &Phong,
     inner: Color,
     light: &Light,
     index: usize,
-    hit: &SurfaceHit,
+    hit: &SurfaceHit<S>,
     n: Vec3,
     view_dir: Vec3,
-    visibility: &mut impl LightVisibility,
+    visibility: &mut impl LightVisibility<S>,
 ) -> (Color, Color) {
     let strata = light
         .strata()
@@ -33,7 +33,7 @@ pub(super) fn area_light_terms(
     let term = |position: Vec3, visibility: &mut _| {
         let l = unit_or_zero(position - hit.point);
         if n.dot(l) <= 0.0
-            || !LightVisibility::is_visible(visibility, hit, hit.side_towards(l), position)
+            || !LightVisibility::is_visible(visibility, hit, hit.shadow_side(n, l), position)
         {
             return None;
         }

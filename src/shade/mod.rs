@@ -21,7 +21,7 @@ pub use mirror::Mirror;
 pub use phong::Phong;
 pub use single::SingleColor;
 
-use crate::geom::SurfaceHit;
+use crate::geom::{Flat, Shading, SurfaceHit};
 use crate::light::Light;
 use glam::Vec3;
 
@@ -94,16 +94,22 @@ pub enum Spawn {
 
 /// Answers whether a light reaches a surface point: the tracer casts the shadow ray.
 ///
-/// It also casts the secondary rays of mirrors and glass ([`Self::spawn`]).
-pub trait LightVisibility {
+/// It also casts the secondary rays of mirrors and glass ([`Self::spawn`]). `S` is what
+/// the surface records it is asked about hold ([`crate::geom::Shading`]).
+pub trait LightVisibility<S: Shading = Flat> {
+    /// Whether the scene may have area lights. A tracer whose effect plan has none says
+    /// `false`, and Phong's loop over the lights then has no area-light code at all (a
+    /// light that is not a point light is skipped; the plan makes sure there is none).
+    const AREA_LIGHTS: bool = true;
+
     /// Whether nothing lies between `hit` and `light_position`. `normal` is the side of
     /// the surface the light is on.
-    fn is_visible(&mut self, hit: &SurfaceHit, normal: Vec3, light_position: Vec3) -> bool;
+    fn is_visible(&mut self, hit: &SurfaceHit<S>, normal: Vec3, light_position: Vec3) -> bool;
 
     /// The colour seen from `hit` along the unit direction `dir` (a ray of kind `kind`):
     /// black when the ray would be beyond the scene's ray depth. The default, for callers
     /// that trace no secondary rays, is black.
-    fn spawn(&mut self, hit: &SurfaceHit, dir: Vec3, kind: Spawn) -> Color {
+    fn spawn(&mut self, hit: &SurfaceHit<S>, dir: Vec3, kind: Spawn) -> Color {
         let _ = (hit, dir, kind);
         Color::BLACK
     }
@@ -200,13 +206,13 @@ impl ShaderTable {
     /// `hit.uv` is read only if [`Self::needs`] says so; `visibility` is asked only by Phong
     /// and only for lights in front of the surface (N.L > 0, the assignment's "relevant"
     /// lights).
-    pub fn shade(
+    pub fn shade<S: Shading, V: LightVisibility<S>>(
         &self,
         id: ShaderId,
-        hit: &SurfaceHit,
+        hit: &SurfaceHit<S>,
         view_dir: Vec3,
         lights: &[Light],
-        visibility: &mut impl LightVisibility,
+        visibility: &mut V,
     ) -> Color {
         match *self.get(id) {
             Shader::SingleColor(s) => s.color,
@@ -220,11 +226,13 @@ impl ShaderTable {
                 let mut specular = Color::BLACK;
                 for (index, light) in lights.iter().enumerate() {
                     let Light::Point(point) = light else {
-                        let (d, s) = area::area_light_terms(
-                            &p, inner, light, index, hit, n, view_dir, visibility,
-                        );
-                        diffuse = diffuse + d;
-                        specular = specular + s;
+                        if V::AREA_LIGHTS {
+                            let (d, s) = area::area_light_terms(
+                                &p, inner, light, index, hit, n, view_dir, visibility,
+                            );
+                            diffuse = diffuse + d;
+                            specular = specular + s;
+                        }
                         continue;
                     };
                     let to_light = point.position - hit.point;
@@ -234,7 +242,7 @@ impl ShaderTable {
                     }
                     // Shadow rays leave from the geometric surface's side the light is on
                     // (on a flat surface, that is `n`).
-                    let side = hit.side_towards(l);
+                    let side = hit.shadow_side(n, l);
                     if !visibility.is_visible(hit, side, point.position) {
                         continue;
                     }

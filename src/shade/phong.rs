@@ -127,11 +127,16 @@ impl Phong {
     /// silhouette).
     #[inline]
     #[must_use]
-    pub fn lighting_normal(&self, hit: &crate::geom::SurfaceHit, view_dir: Vec3) -> Vec3 {
+    pub fn lighting_normal<S: crate::geom::Shading>(
+        &self,
+        hit: &crate::geom::SurfaceHit<S>,
+        view_dir: Vec3,
+    ) -> Vec3 {
+        let n = hit.shading_normal();
         if self.two_sided && hit.normal.dot(view_dir) > 0.0 {
-            -hit.shading_normal
+            -n
         } else {
-            hit.shading_normal
+            n
         }
     }
 }
