@@ -417,3 +417,71 @@ fn inspect_prints_the_plan_as_text_and_json() {
     assert!(json["bvh_bytes"].as_u64().unwrap() > 0);
     assert_eq!(json["plan"]["rays_per_pixel"]["primary"], 4);
 }
+
+/// The tracer each scene's plan picks has only the effects the scene calls for, and
+/// renders exactly what the tracer with every effect renders (the same linear colours,
+/// the same rays by kind), at a small size.
+#[test]
+fn the_plans_tracer_has_only_the_effects_called_for_and_renders_as_the_full_one() {
+    use ronray::render::effects::{All, Effects};
+    use ronray::scene::plan::TracerEffects;
+    let none = TracerEffects::default();
+    let on = |secondary, area_lights, smooth| TracerEffects {
+        secondary,
+        area_lights,
+        smooth,
+    };
+    for (path, expect) in [
+        ("scenes/demo.ron", none),
+        ("scenes/bench/spheres-planes.ron", none),
+        ("scenes/bench/bunny.ron", none),
+        ("scenes/meshes/instances.ron", none),
+        ("scenes/meshes/uv-checker.ron", on(false, false, true)),
+        ("scenes/meshes/smooth-spheres.ron", on(false, false, true)),
+        ("scenes/effects/mirror-spheres.ron", on(true, false, false)),
+        ("scenes/effects/glass-bunny.ron", on(true, false, false)),
+        ("scenes/effects/room.ron", on(false, true, false)),
+        ("scenes/effects/soft-shadows.ron", on(false, true, false)),
+    ] {
+        let (mut scene, accel) = load_file(path);
+        assert_eq!(scene.plan.tracer(), expect, "{path}");
+        // A 40 x 30 image of the same view (the camera maps the film, not pixels).
+        scene.image.width = 40;
+        scene.image.height = 30;
+        let planned = ronray::render::render(
+            &scene,
+            &accel,
+            &RenderOptions {
+                threads: Some(2),
+                keep_linear: true,
+                ..RenderOptions::default()
+            },
+        )
+        .expect("renders");
+        let full = Tracer::<Robust, All>::new(&scene, &accel);
+        assert!(All::covers(expect));
+        let (mut counts, mut scratch) = (RayCounts::default(), Scratch::default());
+        let linear = planned.linear.as_deref().expect("kept");
+        for py in 0..30 {
+            for px in 0..40 {
+                let c = full.pixel(px, py, &mut counts, &mut scratch);
+                let i = (py * 40 + px) as usize * 3;
+                assert_eq!(
+                    c.to_array(),
+                    [linear[i], linear[i + 1], linear[i + 2]],
+                    "{path}: pixel ({px}, {py})"
+                );
+            }
+        }
+        assert_eq!(counts, planned.counts, "{path}");
+    }
+}
+
+/// A tracer lacking an effect the scene calls for refuses the scene rather than render
+/// it wrong.
+#[test]
+#[should_panic(expected = "calls for effects")]
+fn a_tracer_without_area_lights_refuses_a_scene_with_them() {
+    let (scene, accel) = load_file("scenes/effects/room.ron");
+    let _ = Tracer::<Robust, ronray::render::effects::Original>::new(&scene, &accel);
+}
