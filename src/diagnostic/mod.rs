@@ -52,6 +52,8 @@ pub enum Warning {
     ColorOutOfRange,
     /// A closed mesh whose faces point inward (its winding is the other way round).
     FacesInward,
+    /// The camera inside a sphere that is invisible from inside (one not refractive).
+    CameraInside,
 }
 
 impl Warning {
@@ -66,6 +68,7 @@ impl Warning {
         Warning::BeyondF32Range,
         Warning::ColorOutOfRange,
         Warning::FacesInward,
+        Warning::CameraInside,
     ];
 
     /// The code as `--format json` prints it: `unused_shader`, ...
@@ -81,6 +84,7 @@ impl Warning {
             Warning::BeyondF32Range => "beyond_f32_range",
             Warning::ColorOutOfRange => "color_out_of_range",
             Warning::FacesInward => "faces_inward",
+            Warning::CameraInside => "camera_inside",
         }
     }
 }

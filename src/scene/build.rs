@@ -278,6 +278,7 @@ pub(crate) fn build_full(
     if let Some(camera) = camera.as_ref().filter(|_| !gaps.no_camera) {
         b.warn_behind_camera(camera, &objects);
         b.warn_beyond_f32(camera, &objects);
+        b.warn_camera_inside(camera, &objects);
     }
     b.warn_lights_inside(&lights, &objects);
     let failed = b.findings.iter().any(Diagnostic::is_error);
@@ -944,6 +945,33 @@ impl Builder<'_> {
                     .with_label("behind the camera")
                     .with_help("check its position, or the camera's position and look_at"),
                 );
+            }
+        }
+    }
+
+    /// A sphere around the camera is not drawn (contracts.md: a sphere is invisible from
+    /// inside), unless its shader refracts: then the camera looks out through it.
+    fn warn_camera_inside(&mut self, camera: &Camera, objects: &[(Object, ScenePath)]) {
+        let eye = camera.position();
+        for (object, path) in objects {
+            let Shape::Sphere(s) = &object.shape else {
+                continue;
+            };
+            // The tracer's own test (render/tracer.rs), so the warning and the picture agree.
+            let inside = (eye - s.center()).length() < s.radius();
+            if inside && self.table.needs(object.shader).refractions == 0 {
+                let f = warning_at(
+                    Warning::CameraInside,
+                    ScenePath::root().field("camera").field("position"),
+                    format!(
+                        "the camera is inside the sphere `{path}`, and a sphere is invisible \
+                         from inside: it is not drawn"
+                    ),
+                )
+                .with_label(format!("inside `{path}`"))
+                .with_related_path(path.clone(), "the sphere around the camera".to_string())
+                .with_help("move the camera out of the sphere, or give the sphere a Dielectric shader to look out through it");
+                self.findings.push(f);
             }
         }
     }
