@@ -1498,6 +1498,23 @@ fn explain(
             format!("expected `(...)`, found {found}"),
             "expected `(`".into(),
         ),
+        RonError::ExpectedOption => {
+            // An optional setting given bare, as `adaptive: (threshold: 0.1)`: ron wants it
+            // wrapped (the README writes `Some(...)`), unless `implicit_some` is enabled.
+            let text = src.get(fs..fe).unwrap_or("");
+            let short = if text.len() <= 60 && !text.contains('\n') {
+                text
+            } else {
+                "..."
+            };
+            at(
+                format!("expected `Some(...)` or `None`, found {found}"),
+                "expected `Some(...)`".into(),
+            )
+            .with_help(format!(
+                "wrap the value: `Some({short})`, or put `#![enable(implicit_some)]` at the top of the file"
+            ))
+        }
         RonError::ExpectedArray => at(
             format!("expected a list `[...]`, found {found}"),
             "expected `[`".into(),
