@@ -487,3 +487,38 @@ fn caps_refuse_a_scene_before_rendering() {
         stderr(&o)
     );
 }
+
+/// A part's summary line and `--stats` name the part and the full image it belongs to, not
+/// the full image alone; adaptive sampling names its finest grid.
+#[test]
+fn a_part_and_adaptive_sampling_say_what_was_rendered() {
+    let dir = common::scratch("tile", "summary");
+    let scene = write_scene(&dir, 41, 31);
+    let part = dir.join("part.png");
+    let o = render(&scene, &part, &["--tile", "1/3", "--stats"]);
+    ok(&o);
+    // Tile 1 of 3 holds rows floor(31/3) = 10 up to floor(62/3) = 20.
+    let want = "41 x 10 part of 41 x 31, columns 0..41, rows 10..20, 3 x 3 samples";
+    assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(want));
+    let o = render(&scene, &part, &["--region", "5,6,17,9"]);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("12 x 3 part of 41 x 31, columns 5..17, rows 6..9,"),
+        "{}",
+        stderr(&o)
+    );
+    let adaptive = dir.join("adaptive.ron");
+    let text = std::fs::read_to_string(&scene).unwrap().replace(
+        "samples: 3)",
+        "samples: 1, adaptive: Some((threshold: 0.1, depth: 2)))",
+    );
+    std::fs::write(&adaptive, text).unwrap();
+    let o = render(&adaptive, &dir.join("adaptive.png"), &[]);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("41 x 31, 1 x 1 samples, adaptive up to 4 x 4,"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -28,8 +28,12 @@ pub struct RenderStats {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Samples per axis.
+    /// Samples per axis (the starting grid's, under adaptive sampling).
     pub samples: u32,
+    /// Under adaptive sampling, the finest grid's samples per axis.
+    pub adaptive_finest: Option<u32>,
+    /// The part rendered (`--tile`, `--region`); `None` for the whole image.
+    pub region: Option<Region>,
     /// Render threads used.
     pub threads: usize,
     /// Rays by kind.
@@ -224,6 +228,8 @@ pub fn run(args: &RenderArgs) -> Outcome {
         width: scene.image.width,
         height: scene.image.height,
         samples: scene.image.samples,
+        adaptive_finest: scene.image.adaptive.map(|a| a.finest(scene.image.samples)),
+        region: part.then_some(region),
         threads: threads.unwrap_or_else(rayon::current_num_threads),
         rays: rendered.counts,
         numerics,
@@ -271,16 +277,40 @@ pub fn run(args: &RenderArgs) -> Outcome {
 #[must_use]
 pub fn summary_line(s: &RenderStats) -> String {
     format!(
-        "wrote {}: {} x {}, {} x {} samples, {} rays ({} primary), {:.2} s",
+        "wrote {}: {}, {}, {} rays ({} primary), {:.2} s",
         s.output,
-        s.width,
-        s.height,
-        s.samples,
-        s.samples,
+        size(s),
+        sampling(s),
         s.rays.total(),
         s.rays.primary,
         s.total_s
     )
+}
+
+/// `640 x 480`, or for a part `640 x 120 part of 640 x 480, columns 0..640, rows 120..240`.
+fn size(s: &RenderStats) -> String {
+    match s.region {
+        Some(r) => format!(
+            "{} x {} part of {} x {}, columns {}..{}, rows {}..{}",
+            r.x1 - r.x0,
+            r.y1 - r.y0,
+            s.width,
+            s.height,
+            r.x0,
+            r.x1,
+            r.y0,
+            r.y1
+        ),
+        None => format!("{} x {}", s.width, s.height),
+    }
+}
+
+/// `2 x 2 samples`, or under adaptive sampling `1 x 1 samples, adaptive up to 4 x 4`.
+fn sampling(s: &RenderStats) -> String {
+    match s.adaptive_finest {
+        Some(f) => format!("{0} x {0} samples, adaptive up to {1} x {1}", s.samples, f),
+        None => format!("{0} x {0} samples", s.samples),
+    }
 }
 
 fn leaf_spread(b: &crate::accel::BvhStats) -> String {
@@ -294,8 +324,13 @@ fn leaf_spread(b: &crate::accel::BvhStats) -> String {
 
 fn print_stats(s: &RenderStats) {
     println!(
-        "scene   {} -> {} ({} x {}, {} x {} samples, {} threads, {} numerics)",
-        s.scene, s.output, s.width, s.height, s.samples, s.samples, s.threads, s.numerics
+        "scene   {} -> {} ({}, {}, {} threads, {} numerics)",
+        s.scene,
+        s.output,
+        size(s),
+        sampling(s),
+        s.threads,
+        s.numerics
     );
     let r = &s.rays;
     println!(

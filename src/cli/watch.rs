@@ -468,6 +468,8 @@ impl Watch<'_> {
                 width: full.width,
                 height: full.height,
                 samples: full.samples,
+                adaptive_finest: full.adaptive.map(|a| a.finest(full.samples)),
+                region: None,
                 threads: options.threads.unwrap_or_else(rayon::current_num_threads),
                 rays: r.counts,
                 numerics: self.args.numerics.name().unwrap_or("robust"),
