@@ -308,6 +308,15 @@ impl Diagnostic {
         self
     }
 
+    /// [`Self::with_related`] when there is a place.
+    #[must_use]
+    pub fn with_related_opt(self, location: Option<Location>, label: impl Into<String>) -> Self {
+        match location {
+            Some(l) => self.with_related(l, label),
+            None => self,
+        }
+    }
+
     /// With a second place to show.
     #[must_use]
     pub fn with_related(mut self, location: Location, label: impl Into<String>) -> Self {

@@ -55,6 +55,8 @@ pub struct ObjImport {
     pub triangles: usize,
     /// Triangles skipped because they have no area (after scaling).
     pub skipped_degenerate: usize,
+    /// The `f` line of the first triangle skipped, if any.
+    pub first_degenerate: Option<Location>,
 }
 
 /// Imports an OBJ file.
@@ -265,13 +267,47 @@ pub fn parse_with(
         Mesh::with_attrs(triangles, attrs)
     };
     let skipped_degenerate = faces.len() - mesh.len();
+    let first_degenerate = if skipped_degenerate > 0 {
+        faces
+            .iter()
+            .position(|f| corners(f).is_degenerate())
+            .and_then(|k| face_line(path, text, k))
+    } else {
+        None
+    };
     Ok(ObjImport {
         mesh,
         shader,
         vertices: total.v,
         triangles: faces.len(),
         skipped_degenerate,
+        first_degenerate,
     })
+}
+
+/// The `f` line that gives triangle `k` of the file (faces are fans of `n - 2` triangles),
+/// marked from the `f` to the end of its last corner.
+fn face_line(path: &Path, text: &str, mut k: usize) -> Option<Location> {
+    for (i, raw) in text.lines().enumerate() {
+        let words = words_with_columns(strip_comment(raw));
+        if words.first().map(|w| w.1) != Some("f") {
+            continue;
+        }
+        let triangles = words.len().saturating_sub(3);
+        if k < triangles {
+            let (col, _) = words[0];
+            let (last_col, last) = words[words.len() - 1];
+            return Some(Location {
+                file: path.display().to_string(),
+                line: i + 1,
+                column: col,
+                len: last_col + last.chars().count() - col,
+                line_text: raw.to_owned(),
+            });
+        }
+        k -= triangles;
+    }
+    None
 }
 
 fn not_utf8(path: &Path, bytes: &[u8], valid: usize) -> Diagnostic {
@@ -1205,6 +1241,21 @@ mod tests {
         )
         .unwrap();
         assert_eq!((m.mesh.len(), m.skipped_degenerate), (1, 2));
+    }
+
+    #[test]
+    fn the_first_degenerate_triangle_is_found_at_its_line() {
+        // A quad (two triangles), a comment, an indented degenerate fan inside a pentagon:
+        // triangle 3 of the file is (1, 3, 4), the second of the pentagon's fan.
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 2 2 0\nv 0 1 0\n\
+                    f 1 2 3 5\n# a comment\n  f 1 2 3 4 5 # pentagon\nf 1 1 2\n";
+        let m = parse_str(text, 1.0, Vec3::ZERO).unwrap();
+        assert_eq!(m.skipped_degenerate, 2);
+        let l = m.first_degenerate.expect("a place");
+        assert_eq!((l.line, l.column, l.len), (8, 3, 11));
+        assert_eq!(l.line_text, "  f 1 2 3 4 5 # pentagon");
+        let m = parse_str(SQUARE, 1.0, Vec3::ZERO).unwrap();
+        assert!(m.first_degenerate.is_none());
     }
 
     fn loc(e: &Diagnostic) -> (usize, usize) {

@@ -726,8 +726,16 @@ impl Builder<'_> {
         match imported {
             Ok(import) => {
                 let file_name = file.as_option().cloned().unwrap_or_default();
-                let counts = (import.skipped_degenerate, import.triangles, false);
-                self.mesh_warnings(scale, &file_name, counts, path);
+                let counts = MeshCounts::of(&import);
+                self.mesh_warnings(
+                    scale,
+                    &file_name,
+                    &MeshCounts {
+                        empty: false,
+                        ..counts
+                    },
+                    path,
+                );
                 self.warn_faces_inward(&import, settings, scale, path);
                 if import.mesh.is_empty() && import.skipped_degenerate == 0 {
                     self.findings.push(
@@ -768,9 +776,15 @@ impl Builder<'_> {
         &mut self,
         scale: f32,
         file_name: &str,
-        (skipped, total, empty): (usize, usize, bool),
+        counts: &MeshCounts,
         path: &ScenePath,
     ) {
+        let MeshCounts {
+            skipped,
+            total,
+            empty,
+            ref first_degenerate,
+        } = *counts;
         if scale <= 0.0 {
             let what = if scale == 0.0 {
                 "collapses the mesh to a point"
@@ -799,7 +813,8 @@ impl Builder<'_> {
                         "skipped {n} of {total} triangles in `{file_name}`: {them} {have} no area"
                     ),
                 )
-                .with_label(format!("{n} degenerate triangle{s} skipped")),
+                .with_label(format!("{n} degenerate triangle{s} skipped"))
+                .with_related_opt(first_degenerate.clone(), "the first of them"),
             );
         }
         if empty && skipped == 0 {
@@ -1041,6 +1056,30 @@ fn light_inside(light: &Light, shape: &Shape) -> bool {
                 && points.iter().all(|&p| m.contains_point(p))
         }
         _ => false,
+    }
+}
+
+/// What an imported mesh's warnings need to know of it.
+#[derive(Debug, Clone)]
+pub(super) struct MeshCounts {
+    /// Triangles skipped for having no area.
+    pub skipped: usize,
+    /// Triangles in the file, the skipped ones included.
+    pub total: usize,
+    /// Whether no triangle is left.
+    pub empty: bool,
+    /// The OBJ line of the first triangle skipped.
+    pub first_degenerate: Option<crate::diagnostic::Location>,
+}
+
+impl MeshCounts {
+    pub(super) fn of(import: &factory::obj::ObjImport) -> Self {
+        Self {
+            skipped: import.skipped_degenerate,
+            total: import.triangles,
+            empty: import.mesh.is_empty(),
+            first_degenerate: import.first_degenerate.clone(),
+        }
     }
 }
 

@@ -26,7 +26,7 @@ use std::sync::Arc;
 
 /// A mesh read for instances (with its skipped, total and "is empty" counts and its
 /// orientation in object space, for the warnings), or why it could not be.
-type Loaded = Result<(Arc<MeshPrototype>, (usize, usize, bool), Orientation), Diagnostic>;
+type Loaded = Result<(Arc<MeshPrototype>, super::MeshCounts, Orientation), Diagnostic>;
 
 /// How often each OBJ file is placed with each settings, and the meshes read for
 /// instances, by canonical path and settings (winding, normals and UVs change what is
@@ -306,11 +306,7 @@ impl Builder<'_> {
                 ..args
             };
             factory::obj::import(&args).map(|import| {
-                let counts = (
-                    import.skipped_degenerate,
-                    import.triangles,
-                    import.mesh.is_empty(),
-                );
+                let counts = super::MeshCounts::of(&import);
                 // Once per file and settings, not per placement (a closed-mesh test
                 // hashes every edge).
                 let orientation = winding::orientation(&import.mesh.triangles);
@@ -322,14 +318,14 @@ impl Builder<'_> {
             })
         });
         let (proto, counts, orientation) = match loaded {
-            Ok((p, c, o)) => (p.clone(), *c, *o),
+            Ok((p, c, o)) => (p.clone(), c.clone(), *o),
             Err(e) => {
                 let e = e.clone().within(path);
                 self.findings.push(e);
                 return Some((None, Some(resolved)));
             }
         };
-        self.mesh_warnings(scale, written, counts, path);
+        self.mesh_warnings(scale, written, &counts, path);
         // `p * scale + offset`, then the steps, then into the rendering space.
         let legacy = Transform::translation(DVec3::from(*offset))
             .after(&Transform::uniform_scale(f64::from(scale)));
