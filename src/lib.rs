@@ -5,7 +5,10 @@
 //! by the [`factory`] layer; [`accel`] builds the BVHs, [`render`] traces the image, and
 //! [`cli`] is the command line over all of it.
 
-#![forbid(unsafe_code)]
+// `unsafe` is denied everywhere but in one audited module, `accel::simd8`: calling its
+// AVX2 box test, chosen at run time on a build for x86-64-v2, takes `unsafe` (that
+// module's documentation says why each use is sound).
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod accel;

@@ -2,18 +2,20 @@
 
 use super::Accel;
 use super::bvh4::Node4;
+use super::bvh8::Node8;
 use crate::geom::Triangle;
 use crate::geom::sphere4::SpherePack;
 use std::mem::size_of;
 
 impl Accel {
-    /// The bytes the trees take: their four-wide nodes, and what their leaves hold beside
+    /// The bytes the trees take: their four- and eight-wide nodes, and what their leaves hold beside
     /// the scene's own objects (sphere packs, copies of single triangles, object indices).
     /// Mesh triangles belong to the mesh and are not counted.
     #[must_use]
     pub fn memory_bytes(&self) -> usize {
         let index = size_of::<u32>();
         self.stats.wide_nodes * size_of::<Node4>()
+            + self.stats.eight_wide_nodes * size_of::<Node8>()
             + self.spheres.packs.len() * size_of::<SpherePack>()
             + self.spheres.objects.len() * index
             + self.triangles.items.len() * size_of::<Triangle>()

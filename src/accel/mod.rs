@@ -10,13 +10,16 @@
 
 pub(crate) mod bvh;
 pub(crate) mod bvh4;
+pub(crate) mod bvh8;
 pub mod instance;
 mod memory;
 mod sah;
+mod simd8;
 mod spec;
 
 pub use bvh::{Bvh, BvhStats, SplitMethod};
 pub use bvh4::Bvh4;
+pub use bvh8::Bvh8;
 
 use crate::geom::numerics::{Kernel, TriangleRay};
 use crate::geom::sphere4::{Ray4, SpherePack};
@@ -122,7 +125,7 @@ pub struct Accel {
     spheres: SphereLayer,
     triangles: Layer<Triangle>,
     meshes: Layer<u32>,
-    mesh_bvhs: Vec<Option<Bvh4>>,
+    mesh_bvhs: Vec<Option<Bvh8>>,
     instances: instance::InstanceLayer,
     stats: AccelStats,
 }
@@ -132,6 +135,7 @@ pub struct Accel {
 pub struct Scratch {
     top: bvh4::Stack,
     mesh: bvh4::Stack,
+    mesh8: bvh8::Stack,
 }
 
 /// The shape of the acceleration structure, for `--stats`.
@@ -146,8 +150,10 @@ pub struct AccelStats {
     pub meshes: Vec<(usize, BvhStats)>,
     /// Objects kept outside the trees (planes).
     pub unbounded: usize,
-    /// Four-wide nodes traced, over all trees.
+    /// Four-wide nodes traced, over all trees but the meshes'.
     pub wide_nodes: usize,
+    /// Eight-wide nodes traced: the meshes' trees ([`bvh8`]).
+    pub eight_wide_nodes: usize,
     /// Instances and the distinct meshes behind them (README, "Instances").
     pub instances: instance::InstanceStats,
 }
@@ -186,10 +192,10 @@ impl Accel {
                             attrs.permute(&order);
                             permute_in_place(triangles, order);
                         },
-                        || rayon::join(|| bvh.stats(), || Bvh4::from_binary(&bvh)),
+                        || rayon::join(|| bvh.stats(), || Bvh8::from_binary(&bvh)),
                     );
                     stats.meshes.push((i, s));
-                    stats.wide_nodes += wide.len();
+                    stats.eight_wide_nodes += wide.len();
                     mesh_bvhs[i] = Some(wide);
                     meshes.push((index, index));
                 }
@@ -256,7 +262,7 @@ impl Accel {
             }
         }
         let q = RayQuery::new(*ray);
-        let Scratch { top, mesh } = scratch;
+        let Scratch { top, mesh, mesh8 } = scratch;
         let spheres = &self.spheres;
         if !spheres.packs.is_empty() {
             let r4 = Ray4::new(ray);
@@ -336,7 +342,7 @@ impl Accel {
                         &mut tri_ray,
                         t_min,
                         t_max,
-                        mesh,
+                        mesh8,
                     ) {
                         t_max = h.t;
                         hit = Some(h);
@@ -358,7 +364,7 @@ impl Accel {
         tri_ray: &mut LazyTriangleRay,
         t_min: f32,
         t_max: f32,
-        stack: &mut bvh4::Stack,
+        stack: &mut bvh8::Stack,
     ) -> Option<Intersection> {
         let Shape::Mesh(mesh) = &objects[object as usize].shape else {
             return None;
@@ -399,7 +405,7 @@ impl Accel {
             return true;
         }
         let q = RayQuery::new(*ray);
-        let Scratch { top, mesh } = scratch;
+        let Scratch { top, mesh, mesh8 } = scratch;
         let packs = &self.spheres.packs;
         if !packs.is_empty() {
             let r4 = Ray4::new(ray);
@@ -449,7 +455,7 @@ impl Accel {
                         ) else {
                             return false;
                         };
-                        bvh.any_hit::<K>(&q, mesh, t_min, t_max, |first, count| {
+                        bvh.any_hit::<K>(&q, mesh8, t_min, t_max, |first, count| {
                             any_triangle::<K>(
                                 &m.triangles,
                                 first,

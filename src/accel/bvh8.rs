@@ -1,0 +1,499 @@
+//! An eight-wide BVH for the meshes: the binary tree of a builder collapsed so that every
+//! node holds the boxes of up to eight children side by side (Embree's BVH8). A ray that
+//! reaches a mesh's box visits about half as many nodes as in the four-wide tree, and the
+//! eight box tests of a node are one AVX2 instruction each where the processor has AVX2
+//! (chosen at run time, [`super::simd8`]), two SSE instructions each where it does not.
+//! Both give the same bits, so an image does not depend on the machine.
+//!
+//! Like [`super::bvh4`], the tree is derived from the binary tree of record and visits the
+//! same leaves: a triangle a ray hits lies in boxes the ray enters (the box test is
+//! conservative), so the nearest hit is the one testing every triangle finds.
+
+use super::bvh::{Bvh, DEPTH_BOUND};
+use super::simd8::{self, BoxTest, Query8};
+use crate::geom::numerics::Kernel;
+use crate::geom::{Aabb, RayQuery};
+
+/// Child boxes (lane `i` is child `i`) and what each child is. 256 bytes, four cache
+/// lines, aligned so that each row of eight bounds is one aligned AVX load.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+pub struct Node8 {
+    /// Rows 0-2: minimum x, y, z of the eight children; rows 3-5: maximum x, y, z.
+    pub(super) bounds: [[f32; 8]; 6],
+    /// An inner child's node index, or a leaf child's first item.
+    child: [u32; 8],
+    /// 0 for an inner child, the item count for a leaf child, [`EMPTY`] for no child.
+    count: [u16; 8],
+    /// Bit `i` set when child `i` exists; box tests are masked with it, so that a NaN
+    /// ray never enters an empty slot (issue 10).
+    pub(super) lanes: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<Node8>() == 256);
+
+/// The `count` of an unused child slot.
+const EMPTY: u16 = u16::MAX;
+
+/// The deepest a traversal stack gets: seven pending children per level of a tree whose
+/// depth is at most [`DEPTH_BOUND`] (collapsing never deepens a tree), and a margin.
+pub const STACK_SIZE: usize = 7 * DEPTH_BOUND + 8;
+
+/// A pending child on the traversal stack.
+#[derive(Debug, Clone, Copy, Default)]
+struct Entry {
+    child: u32,
+    count: u16,
+    t: f32,
+}
+
+/// A traversal stack, reused from ray to ray so that no ray pays for initialising one.
+#[derive(Debug, Clone)]
+pub struct Stack {
+    entries: Box<[Entry; STACK_SIZE]>,
+}
+
+impl Default for Stack {
+    fn default() -> Self {
+        Self {
+            entries: Box::new([Entry::default(); STACK_SIZE]),
+        }
+    }
+}
+
+/// The eight-wide BVH.
+#[derive(Debug, Clone)]
+pub struct Bvh8 {
+    nodes: Vec<Node8>,
+    /// The root, as a child reference: a leaf root is a leaf child of no node.
+    root: (u32, u16),
+    bounds: Aabb,
+    /// Whether this processor has AVX2 (checked once, when the tree is built).
+    avx2: bool,
+}
+
+impl Default for Bvh8 {
+    fn default() -> Self {
+        Self {
+            nodes: Vec::new(),
+            root: (0, EMPTY),
+            bounds: Aabb::EMPTY,
+            avx2: simd8::has_avx2(),
+        }
+    }
+}
+
+impl Bvh8 {
+    /// Collapses a binary BVH whose items are contiguous in leaf order.
+    #[must_use]
+    pub fn from_binary(bvh: &Bvh) -> Self {
+        let nodes2 = bvh.nodes();
+        let mut out = Self::default();
+        if nodes2.is_empty() {
+            return out;
+        }
+        out.nodes.reserve(nodes2.len() / 6 + 1);
+        out.bounds = nodes2[0].bounds;
+        if nodes2[0].is_leaf() {
+            out.root = (nodes2[0].offset, nodes2[0].count);
+        } else {
+            let index = out.collapse(nodes2, 0);
+            out.root = (index, 0);
+        }
+        out
+    }
+
+    /// Builds the wide node for binary inner node `i`; returns its index.
+    fn collapse(&mut self, nodes2: &[super::bvh::Node], i: usize) -> u32 {
+        // Open the largest inner child until there are eight, keeping the order (a
+        // child's two children take its place), as the four-wide collapse does.
+        let mut kids = [i + 1, nodes2[i].offset as usize, 0, 0, 0, 0, 0, 0];
+        let mut len = 2;
+        while len < 8 {
+            let mut open = None;
+            let mut largest = f32::NEG_INFINITY;
+            for (k, &c) in kids[..len].iter().enumerate() {
+                let area = nodes2[c].bounds.surface_area();
+                if !nodes2[c].is_leaf() && area > largest {
+                    largest = area;
+                    open = Some(k);
+                }
+            }
+            let Some(k) = open else { break };
+            let c = kids[k];
+            kids.copy_within(k + 1..len, k + 2);
+            kids[k] = c + 1;
+            kids[k + 1] = nodes2[c].offset as usize;
+            len += 1;
+        }
+        let index = self.nodes.len();
+        let mut node = Node8 {
+            bounds: [
+                [f32::INFINITY; 8],
+                [f32::INFINITY; 8],
+                [f32::INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+            ],
+            child: [0; 8],
+            count: [EMPTY; 8],
+            lanes: (1u32 << len) - 1,
+        };
+        self.nodes.push(node);
+        for (lane, &c) in kids[..len].iter().enumerate() {
+            let n = nodes2[c];
+            for axis in 0..3 {
+                node.bounds[axis][lane] = n.bounds.min[axis];
+                node.bounds[3 + axis][lane] = n.bounds.max[axis];
+            }
+            if n.is_leaf() {
+                node.child[lane] = n.offset;
+                node.count[lane] = n.count;
+            } else {
+                node.child[lane] = self.collapse(nodes2, c);
+                node.count[lane] = 0;
+            }
+        }
+        self.nodes[index] = node;
+        index as u32
+    }
+
+    /// The number of wide nodes.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the tree has no nodes (it may still be a single leaf).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// Visits the leaves whose boxes the ray enters before `t_max`, nearest first.
+    /// `leaf(first, count, t_max)` tests items `first..first + count` and returns the
+    /// distance of a hit nearer than `t_max`, which becomes the new `t_max`. Returns the
+    /// final `t_max`.
+    #[inline]
+    pub fn intersect<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        mut t_max: f32,
+        mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
+    ) -> f32 {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return t_max;
+        }
+        if root_count > 0 {
+            if K::aabb(&self.bounds, q, t_min, t_max)
+                && let Some(t) = leaf(root, u32::from(root_count), t_max)
+            {
+                t_max = t;
+            }
+            return t_max;
+        }
+        let q8 = Query8::new::<K>(q);
+        simd8::intersect(self, self.avx2, &q8, stack, root, t_min, t_max, leaf)
+    }
+
+    /// The nearest-first walk of [`Self::intersect`] with the box test `test` (one of
+    /// [`super::simd8`]'s, inlined into a body compiled for its instruction set).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn walk<T: BoxTest>(
+        &self,
+        q8: &Query8,
+        stack: &mut Stack,
+        root: u32,
+        t_min: f32,
+        mut t_max: f32,
+        mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
+    ) -> f32 {
+        let entries = &mut stack.entries;
+        let mut top = 0usize;
+        let mut node = root as usize;
+        'nodes: loop {
+            let n = &self.nodes[node];
+            let (t0, mut mask) = T::test(n, q8, t_min, t_max);
+            if mask & (mask - 1) == 0 {
+                // One child entered (or none): no sorting.
+                if mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    if n.count[lane] == 0 {
+                        node = n.child[lane] as usize;
+                        continue 'nodes;
+                    }
+                    if let Some(t) = leaf(n.child[lane], u32::from(n.count[lane]), t_max) {
+                        t_max = t;
+                    }
+                }
+            } else {
+                // Several: onto the stack, sorted so that the nearest is on top (on a tie,
+                // the lower lane), then on with the nearest.
+                let base = top;
+                while mask != 0 {
+                    let lane = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    debug_assert!(n.count[lane] != EMPTY);
+                    let e = Entry {
+                        child: n.child[lane],
+                        count: n.count[lane],
+                        t: t0[lane],
+                    };
+                    let mut j = top;
+                    while j > base && entries[j - 1].t <= e.t {
+                        entries[j] = entries[j - 1];
+                        j -= 1;
+                    }
+                    entries[j] = e;
+                    top += 1;
+                }
+            }
+            // Next: the nearest pending child the ray may still reach before `t_max`.
+            loop {
+                if top == 0 {
+                    return t_max;
+                }
+                top -= 1;
+                let e = entries[top];
+                if e.t > t_max {
+                    continue;
+                }
+                if e.count == 0 {
+                    node = e.child as usize;
+                    continue 'nodes;
+                }
+                if let Some(t) = leaf(e.child, u32::from(e.count), t_max) {
+                    t_max = t;
+                }
+            }
+        }
+    }
+
+    /// Whether any leaf reports a blocker before `t_max`: `leaf(first, count)` says
+    /// whether one of its items blocks the ray; traversal stops at the first that does.
+    #[inline]
+    pub fn any_hit<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+        mut leaf: impl FnMut(u32, u32) -> bool,
+    ) -> bool {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return false;
+        }
+        if root_count > 0 {
+            return K::aabb(&self.bounds, q, t_min, t_max) && leaf(root, u32::from(root_count));
+        }
+        let q8 = Query8::new::<K>(q);
+        simd8::any_hit(self, self.avx2, &q8, stack, root, t_min, t_max, leaf)
+    }
+
+    /// The walk of [`Self::any_hit`] with the box test `test`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn walk_any<T: BoxTest>(
+        &self,
+        q8: &Query8,
+        stack: &mut Stack,
+        root: u32,
+        t_min: f32,
+        t_max: f32,
+        mut leaf: impl FnMut(u32, u32) -> bool,
+    ) -> bool {
+        let entries = &mut stack.entries;
+        let mut top = 0usize;
+        let mut node = root as usize;
+        loop {
+            let n = &self.nodes[node];
+            let (_, mut mask) = T::test(n, q8, t_min, t_max);
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                match n.count[lane] {
+                    0 => {
+                        entries[top] = Entry {
+                            child: n.child[lane],
+                            count: 0,
+                            t: 0.0,
+                        };
+                        top += 1;
+                    }
+                    count => {
+                        if leaf(n.child[lane], u32::from(count)) {
+                            return true;
+                        }
+                    }
+                }
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            node = entries[top].child as usize;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::SplitMethod;
+    use crate::accel::bvh4::{self, Bvh4};
+    use crate::geom::Ray;
+    use crate::geom::numerics::{NaiveBoxes, Robust};
+    use glam::Vec3;
+
+    fn boxes(n: usize) -> Vec<Aabb> {
+        (0..n)
+            .map(|i| {
+                let p = Vec3::new(
+                    (i * 7 % 23) as f32,
+                    (i * 5 % 19) as f32,
+                    (i * 3 % 17) as f32,
+                );
+                Aabb::new(p, p + Vec3::splat(0.6))
+            })
+            .collect()
+    }
+
+    fn leaves<K: Kernel>(wide: &Bvh8, q: &RayQuery, stack: &mut Stack) -> Vec<u32> {
+        let mut v = Vec::new();
+        wide.intersect::<K>(q, stack, 0.0, f32::INFINITY, |first, count, _| {
+            v.extend(first..first + count);
+            None
+        });
+        v.sort_unstable();
+        v
+    }
+
+    /// Every leaf item whose box a ray enters, found through the four- and eight-wide
+    /// trees, with and without AVX2, and any-hit agreeing.
+    #[test]
+    fn eight_wide_tree_visits_what_the_four_wide_tree_visits() {
+        for method in [SplitMethod::Spec, SplitMethod::Sah] {
+            for n in [1, 3, 4, 5, 9, 17, 300, 2000] {
+                let b = boxes(n);
+                let mut bvh = Bvh::build(&b, method);
+                bvh.make_items_contiguous();
+                let four = Bvh4::from_binary(&bvh);
+                let eight = Bvh8::from_binary(&bvh);
+                let portable = Bvh8 {
+                    avx2: false,
+                    ..eight.clone()
+                };
+                // Opening the largest child first can leave more, emptier nodes on a
+                // small tree; on a large one there are fewer.
+                assert!(
+                    n < 300 || eight.len() < four.len(),
+                    "{method:?}, n = {n}: {} eight-wide nodes, {} four-wide",
+                    eight.len(),
+                    four.len()
+                );
+                let mut stack4 = bvh4::Stack::default();
+                let mut stack = Stack::default();
+                for k in 0..300 {
+                    let o = Vec3::new(-5.0 + (k % 7) as f32, -3.0 + (k % 5) as f32, -10.0);
+                    let d = Vec3::new(0.6 - (k % 3) as f32 * 0.4, 0.5, 1.0 - (k % 4) as f32 * 0.6)
+                        .normalize();
+                    let q = RayQuery::new(Ray::new(o, d));
+                    let mut expect = Vec::new();
+                    four.intersect::<Robust>(&q, &mut stack4, 0.0, f32::INFINITY, |f, c, _| {
+                        expect.extend(f..f + c);
+                        None
+                    });
+                    expect.sort_unstable();
+                    assert_eq!(leaves::<Robust>(&eight, &q, &mut stack), expect);
+                    assert_eq!(leaves::<Robust>(&portable, &q, &mut stack), expect);
+                    assert_eq!(
+                        leaves::<NaiveBoxes>(&eight, &q, &mut stack),
+                        leaves::<NaiveBoxes>(&portable, &q, &mut stack)
+                    );
+                    for tree in [&eight, &portable] {
+                        let any =
+                            tree.any_hit::<Robust>(&q, &mut stack, 0.0, f32::INFINITY, |_, _| true);
+                        assert_eq!(any, !expect.is_empty());
+                    }
+                }
+            }
+        }
+    }
+
+    /// The nearest-first order: with every leaf reporting a hit at its box's entry, the
+    /// walk ends at the nearest leaf, through either instruction set.
+    #[test]
+    fn nearest_leaf_wins_with_and_without_avx2() {
+        let b = boxes(500);
+        let mut bvh = Bvh::build(&b, SplitMethod::Sah);
+        let order = bvh.make_items_contiguous();
+        let eight = Bvh8::from_binary(&bvh);
+        let portable = Bvh8 {
+            avx2: false,
+            ..eight.clone()
+        };
+        let mut stack = Stack::default();
+        for k in 0..200 {
+            let o = Vec3::new(-5.0 + (k % 9) as f32, -4.0 + (k % 7) as f32, -10.0);
+            let d = Vec3::new(0.7, 0.4 + (k % 5) as f32 * 0.1, 1.0).normalize();
+            let q = RayQuery::new(Ray::new(o, d));
+            let nearest = |tree: &Bvh8, stack: &mut Stack| {
+                let mut best = None;
+                tree.intersect::<Robust>(&q, stack, 0.0, f32::INFINITY, |first, count, t_max| {
+                    let mut hit = None;
+                    for i in first..first + count {
+                        let bb = b[order[i as usize] as usize];
+                        if let Some((t0, _)) = bb.intersect(&q, 0.0, t_max)
+                            && hit.is_none_or(|h: f32| t0 < h)
+                        {
+                            hit = Some(t0);
+                            best = Some((t0, i));
+                        }
+                    }
+                    hit
+                });
+                best
+            };
+            let a = nearest(&eight, &mut stack);
+            assert_eq!(a, nearest(&portable, &mut stack));
+            let brute = b
+                .iter()
+                .filter_map(|bb| bb.intersect(&q, 0.0, f32::INFINITY).map(|(t, _)| t))
+                .min_by(f32::total_cmp);
+            assert_eq!(a.map(|h| h.0), brute, "ray {k}");
+        }
+    }
+
+    #[test]
+    fn rays_inside_a_slab_plane_do_not_lose_boxes() {
+        let b: Vec<Aabb> = (0..20)
+            .map(|i| {
+                let y = 2.0 * i as f32;
+                Aabb::new(Vec3::new(0.0, y, 0.0), Vec3::new(1.0, y + 1.0, 1.0))
+            })
+            .collect();
+        let mut bvh = Bvh::build(&b, SplitMethod::Sah);
+        bvh.make_items_contiguous();
+        let eight = Bvh8::from_binary(&bvh);
+        let portable = Bvh8 {
+            avx2: false,
+            ..eight.clone()
+        };
+        let mut stack = Stack::default();
+        for tree in [&eight, &portable] {
+            for dx in [0.0f32, -0.0] {
+                let q = RayQuery::new(Ray::new(Vec3::new(0.0, 0.5, -1.0), Vec3::new(dx, 0.0, 1.0)));
+                assert!(
+                    !leaves::<Robust>(tree, &q, &mut stack).is_empty(),
+                    "the box the ray runs along was culled (dx = {dx:?})"
+                );
+            }
+        }
+    }
+}
