@@ -4,9 +4,12 @@
 //! They are stored per triangle corner (`[_; 3]` in the triangles' order), so a hit reads
 //! one entry and the accelerator reorders them with the triangles
 //! ([`VertexAttrs::permute`]). A mesh without them (the default: flat shading, the
-//! barycentrics as UV) holds two empty vectors and pays one branch per hit.
+//! barycentrics as UV) holds two empty vectors. A scene none of whose meshes has corner
+//! normals is traced with flat hit records ([`crate::geom::Flat`]: no shading normal, no
+//! lift, nothing checked per hit or shadow ray; `render::effects`).
 //!
-//! Smooth shading changes only the normal lighting uses ([`SurfaceHit::shading_normal`], [`Smooth`]).
+//! Smooth shading changes only the normal lighting uses ([`SurfaceHit::shading_normal`],
+//! [`Smooth`]).
 //! Shadow rays still leave through the robust offset along the geometric normal, but from
 //! a point lifted towards the curved surface the corner normals describe (Hanika, "Hacking
 //! the Shadow Terminator", Ray Tracing Gems II, 2021): without the lift, a facet lit by its
