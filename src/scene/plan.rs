@@ -164,6 +164,10 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
     let mut effects = Vec::new();
     let mut most = Needs::default();
     let mut by_kind: [Vec<String>; 4] = Default::default();
+    // The cause of the last object that called for an effect, with its path and kind: the
+    // objects of a sphere list share one path, and 100,000 spheres written out one by one
+    // took four fifths of such a scene's load.
+    let mut last: Option<(&ScenePath, &'static str, String)> = None;
     for (object, path) in input.objects {
         let needs = input.shaders.needs(object.shader);
         most = most.union(needs);
@@ -181,16 +185,20 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
             needs.reflections > 0,
             needs.refractions > 0,
         ];
+        if !flags.contains(&true) {
+            continue;
+        }
+        let cause = match last.take() {
+            Some((p, k, cause)) if p == path && k == kind_name => cause,
+            _ => format!("{path} ({kind_name}, {})", shader_words(input.def, path)),
+        };
         for (list, on) in by_kind.iter_mut().zip(flags) {
-            if !on {
-                continue;
-            }
-            let cause = format!("{path} ({kind_name}, {})", shader_words(input.def, path));
             // A sphere list gives many objects one path: name it once.
-            if list.last() != Some(&cause) {
-                list.push(cause);
+            if on && list.last() != Some(&cause) {
+                list.push(cause.clone());
             }
         }
+        last = Some((path, kind_name, cause));
     }
     let [shadow_objects, uv, reflection, refraction] = by_kind;
     // Shadows need both a shader that reads light and a light.
