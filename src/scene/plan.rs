@@ -134,6 +134,10 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
     let mut effects = Vec::new();
     let mut most = Needs::default();
     let mut by_kind: [Vec<String>; 4] = Default::default();
+    // The last object each list considered: a cause is a function of the object's path
+    // and kind, so the objects of one sphere list after the first add nothing (formatting
+    // the cause of each of 100,000 spheres was 5 % of many-spheres' instructions).
+    let mut last: [Option<(&ScenePath, &str)>; 4] = [None; 4];
     for (object, path) in input.objects {
         let needs = input.shaders.needs(object.shader);
         most = most.union(needs);
@@ -151,10 +155,11 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
             needs.reflections > 0,
             needs.refractions > 0,
         ];
-        for (list, on) in by_kind.iter_mut().zip(flags) {
-            if !on {
+        for ((list, on), last) in by_kind.iter_mut().zip(flags).zip(&mut last) {
+            if !on || *last == Some((path, kind_name)) {
                 continue;
             }
+            *last = Some((path, kind_name));
             let cause = format!("{path} ({kind_name}, {})", shader_words(input.def, path));
             // A sphere list gives many objects one path: name it once.
             if list.last() != Some(&cause) {
