@@ -14,8 +14,8 @@ impl Accel {
     pub fn memory_bytes(&self) -> usize {
         let index = size_of::<u32>();
         self.stats.wide_nodes * size_of::<Node4>()
-            + self.spheres.packs.len() * size_of::<SpherePack>()
-            + self.spheres.objects.len() * index
+            + self.spheres.pack_count() * size_of::<SpherePack>()
+            + self.spheres.object_slots() * index
             + self.triangles.items.len() * size_of::<Triangle>()
             + self.triangles.objects.len() * index
             + (self.meshes.items.len() + self.meshes.objects.len()) * index

@@ -14,13 +14,13 @@ pub mod instance;
 mod memory;
 mod sah;
 mod spec;
+mod sphere_tree;
 
 pub use bvh::{Bvh, BvhStats, SplitMethod};
 pub use bvh4::Bvh4;
 
 use crate::geom::numerics::{Kernel, TriangleRay};
-use crate::geom::sphere4::{Ray4, SpherePack};
-use crate::geom::{Aabb, Intersection, Plane, Ray, RayQuery, Shape, Sphere, Triangle};
+use crate::geom::{Aabb, Intersection, Plane, Ray, RayQuery, Shape, Triangle};
 use crate::scene::Object;
 use glam::Vec2;
 
@@ -77,49 +77,11 @@ impl<T: Copy + Send + Sync> Layer<T> {
     }
 }
 
-/// The spheres, in packs of four for SIMD tests: a leaf's spheres fill one pack (or, from
-/// the spec builder, several), and each lane knows its scene object.
-#[derive(Debug, Clone, Default)]
-struct SphereLayer {
-    bvh: Bvh4,
-    packs: Vec<SpherePack>,
-    objects: Vec<u32>,
-}
-
-impl SphereLayer {
-    fn build(mut items: Vec<(Sphere, u32)>, method: SplitMethod) -> (Self, BvhStats) {
-        let mut bvh = Bvh::build_packed(items.len(), |k| items[k].0.bounds(), method);
-        let order = bvh.make_items_contiguous();
-        let stats = bvh.stats();
-        permute_in_place(&mut items, order);
-        let mut wide = Bvh4::from_binary(&bvh);
-        let mut packs = Vec::with_capacity(items.len().div_ceil(4));
-        let mut objects = Vec::with_capacity(packs.capacity() * 4);
-        wide.remap_leaves(|first, count| {
-            let first_pack = packs.len() as u32;
-            for chunk in items[first as usize..first as usize + count as usize].chunks(4) {
-                let spheres: Vec<Sphere> = chunk.iter().map(|(s, _)| *s).collect();
-                packs.push(SpherePack::new(&spheres));
-                objects.extend((0..4).map(|lane| chunk.get(lane).map_or(u32::MAX, |(_, o)| *o)));
-            }
-            first_pack
-        });
-        (
-            Self {
-                bvh: wide,
-                packs,
-                objects,
-            },
-            stats,
-        )
-    }
-}
-
 /// The scene's acceleration structure; the objects themselves stay in the scene.
 #[derive(Debug, Clone, Default)]
 pub struct Accel {
     planes: Vec<(Plane, u32)>,
-    spheres: SphereLayer,
+    spheres: sphere_tree::SphereTree,
     triangles: Layer<Triangle>,
     meshes: Layer<u32>,
     mesh_bvhs: Vec<Option<Bvh4>>,
@@ -132,6 +94,7 @@ pub struct Accel {
 pub struct Scratch {
     top: bvh4::Stack,
     mesh: bvh4::Stack,
+    spheres: sphere_tree::Stack,
 }
 
 /// The shape of the acceleration structure, for `--stats`.
@@ -206,8 +169,8 @@ impl Accel {
             }
         };
         let sphere_count = spheres.len();
-        let (spheres, s) = SphereLayer::build(spheres, method);
-        layer("spheres", sphere_count, s, spheres.bvh.len());
+        let (spheres, s) = sphere_tree::SphereTree::build(spheres, method);
+        layer("spheres", sphere_count, s, spheres.len());
         let (triangles, s) = Layer::build(triangles, Triangle::bounds, method);
         layer("triangles", triangles.items.len(), s, triangles.bvh.len());
         let (meshes, s) = Layer::build(meshes, |&object| objects_bounds(objects, object), method);
@@ -256,37 +219,17 @@ impl Accel {
             }
         }
         let q = RayQuery::new(*ray);
-        let Scratch { top, mesh } = scratch;
-        let spheres = &self.spheres;
-        if !spheres.packs.is_empty() {
-            let r4 = Ray4::new(ray);
-            t_max = spheres
-                .bvh
-                .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {
-                    let mut hit = None;
-                    for p in first..first + count.div_ceil(4) {
-                        let (t, mut lanes) =
-                            K::sphere_pack(&spheres.packs[p as usize], &r4, t_min, t_max);
-                        // Lane order, each at most as far as the nearest so far: the same
-                        // winner as testing the spheres one by one.
-                        while lanes != 0 {
-                            let lane = lanes.trailing_zeros() as usize;
-                            lanes &= lanes - 1;
-                            if t[lane] <= t_max {
-                                t_max = t[lane];
-                                hit = Some(p as usize * 4 + lane);
-                            }
-                        }
-                    }
-                    let k = hit?;
-                    best = Some(Intersection {
-                        t: t_max,
-                        object: spheres.objects[k],
-                        triangle: 0,
-                        bary: Vec2::ZERO,
-                    });
-                    Some(t_max)
-                });
+        let Scratch { top, mesh, spheres } = scratch;
+        if !self.spheres.is_empty()
+            && let Some((t, object)) = self.spheres.intersect::<K>(&q, spheres, t_min, t_max)
+        {
+            t_max = t;
+            best = Some(Intersection {
+                t,
+                object,
+                triangle: 0,
+                bary: Vec2::ZERO,
+            });
         }
         if !self.instances.is_empty()
             && let Some(h) = self
@@ -399,21 +342,9 @@ impl Accel {
             return true;
         }
         let q = RayQuery::new(*ray);
-        let Scratch { top, mesh } = scratch;
-        let packs = &self.spheres.packs;
-        if !packs.is_empty() {
-            let r4 = Ray4::new(ray);
-            if self
-                .spheres
-                .bvh
-                .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                    packs[first as usize..(first + count.div_ceil(4)) as usize]
-                        .iter()
-                        .any(|p| K::sphere_pack(p, &r4, t_min, t_max).1 != 0)
-                })
-            {
-                return true;
-            }
+        let Scratch { top, mesh, spheres } = scratch;
+        if !self.spheres.is_empty() && self.spheres.occluded::<K>(&q, spheres, t_min, t_max) {
+            return true;
         }
         if !self.instances.is_empty()
             && self

@@ -9,15 +9,17 @@ use super::ray::Ray;
 use super::sphere::Sphere;
 use wide::f32x4;
 
-/// Up to four spheres, coordinates by lane.
+/// Up to four spheres, coordinates by lane; one cache line.
+///
+/// An empty lane has a NaN centre: every comparison of its discriminant is false, so it
+/// never reports a hit (and no mask of the lanes in use is needed).
 #[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
 pub struct SpherePack {
     cx: f32x4,
     cy: f32x4,
     cz: f32x4,
     r: f32x4,
-    /// Bit `i` set when lane `i` holds a sphere.
-    lanes: u32,
 }
 
 /// A ray splatted into four lanes.
@@ -57,7 +59,7 @@ impl SpherePack {
             (1..=4).contains(&spheres.len()),
             "a pack holds one to four spheres"
         );
-        let mut c = [[0f32; 4]; 3];
+        let mut c = [[f32::NAN; 4]; 3];
         let mut r = [1f32; 4];
         for (lane, s) in spheres.iter().enumerate() {
             let center = s.center();
@@ -71,7 +73,6 @@ impl SpherePack {
             cy: f32x4::from(c[1]),
             cz: f32x4::from(c[2]),
             r: f32x4::from(r),
-            lanes: (1 << spheres.len()) - 1,
         }
     }
 
@@ -95,17 +96,21 @@ impl SpherePack {
         ];
         let r2 = self.r * self.r;
         let disc = r2 - dot(&l, &l);
+        let zero = f32x4::ZERO;
+        let real = disc.simd_ge(zero);
+        if !real.any() {
+            // Most packs a ray reaches are missed: skip the root and its division.
+            return ([0.0; 4], 0);
+        }
         let c = dot(&f, &f) - r2;
         let s = disc.sqrt();
         let q = b + b.is_sign_negative().select(-s, s);
-        let zero = f32x4::ZERO;
         let q_zero = q.simd_eq(zero);
         let r0 = q_zero.select(zero, c / q);
         let r1 = q_zero.select(zero, q);
         let t = r0.min(r1);
-        let ok =
-            disc.simd_ge(zero) & t.simd_ge(f32x4::splat(t_min)) & t.simd_le(f32x4::splat(t_max));
-        (t.to_array(), ok.to_bitmask() & self.lanes)
+        let ok = real & t.simd_ge(f32x4::splat(t_min)) & t.simd_le(f32x4::splat(t_max));
+        (t.to_array(), ok.to_bitmask())
     }
 
     /// The textbook root per lane, as [`Sphere::intersect_naive`] computes it.
@@ -116,11 +121,14 @@ impl SpherePack {
         let b = f32x4::splat(2.0) * dot(&ray.d, &f);
         let k = dot(&f, &f) - self.r * self.r;
         let disc = b * b - f32x4::splat(4.0) * k;
-        let t = (-b - disc.sqrt()) / f32x4::splat(2.0);
         let zero = f32x4::ZERO;
-        let ok =
-            disc.simd_ge(zero) & t.simd_ge(f32x4::splat(t_min)) & t.simd_le(f32x4::splat(t_max));
-        (t.to_array(), ok.to_bitmask() & self.lanes)
+        let real = disc.simd_ge(zero);
+        if !real.any() {
+            return ([0.0; 4], 0);
+        }
+        let t = (-b - disc.sqrt()) / f32x4::splat(2.0);
+        let ok = real & t.simd_ge(f32x4::splat(t_min)) & t.simd_le(f32x4::splat(t_max));
+        (t.to_array(), ok.to_bitmask())
     }
 }
 

@@ -1,0 +1,455 @@
+//! The sphere layer: every sphere of the scene in packs of four ([`SpherePack`]), under a
+//! four-wide tree of its own whose leaves are tested where the traversal reaches them.
+//!
+//! The tree is the collapse of the binary BVH the builder made (as [`super::bvh4`]
+//! collapses the mesh trees), but its walk is written for spheres: a leaf's packs are
+//! tested inside the loop rather than by a callback (which the compiler kept out of line,
+//! spilling the ray's registers at every leaf), and a node entered through one or two
+//! children picks the next one without sorting. Nearest hits visit the leaves in the
+//! order the four-wide walk of [`super::bvh4`] visits them (nearest box first, ties in
+//! child order), so a ray finds the same sphere through either, ties included.
+
+use super::bvh::{Bvh, BvhStats, DEPTH_BOUND, Node, SplitMethod};
+use crate::geom::numerics::Kernel;
+use crate::geom::robust::gamma;
+use crate::geom::sphere4::{Ray4, SpherePack};
+use crate::geom::{Aabb, RayQuery, Sphere};
+use wide::f32x4;
+
+/// Four child boxes (lane `i` is child `i`) and what each child is.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+pub(super) struct SphereNode {
+    min: [f32x4; 3],
+    max: [f32x4; 3],
+    /// An inner child's node index, or a leaf child's first pack.
+    child: [u32; 4],
+    /// 0 for an inner child, the number of packs for a leaf child, [`EMPTY`] for none.
+    packs: [u16; 4],
+    /// Bit `i` set when child `i` exists (box tests are masked with it, so a NaN ray
+    /// never enters an empty slot).
+    lanes: u32,
+}
+
+/// The `packs` of an unused child slot.
+const EMPTY: u16 = u16::MAX;
+
+/// The deepest a traversal stack gets: three pending children per level of a tree whose
+/// depth is at most [`DEPTH_BOUND`], and a margin.
+const STACK_SIZE: usize = 3 * DEPTH_BOUND + 4;
+
+/// A pending child: a node or a leaf's packs, and the distance where the ray enters it.
+#[derive(Debug, Clone, Copy, Default)]
+struct Entry {
+    child: u32,
+    packs: u32,
+    t: f32,
+}
+
+/// A traversal stack, reused from ray to ray.
+#[derive(Debug, Clone)]
+pub struct Stack {
+    entries: [Entry; STACK_SIZE],
+}
+
+impl Default for Stack {
+    fn default() -> Self {
+        Self {
+            entries: [Entry::default(); STACK_SIZE],
+        }
+    }
+}
+
+/// The spheres, their packs and tree.
+#[derive(Debug, Clone)]
+pub(super) struct SphereTree {
+    nodes: Vec<SphereNode>,
+    /// The root as a child reference `(child, packs)`: a leaf root is a leaf of no node.
+    root: (u32, u16),
+    bounds: Aabb,
+    packs: Vec<SpherePack>,
+    /// The scene object of each lane of each pack (`u32::MAX` for an empty lane).
+    objects: Vec<u32>,
+}
+
+impl Default for SphereTree {
+    fn default() -> Self {
+        Self {
+            nodes: Vec::new(),
+            root: (0, EMPTY),
+            bounds: Aabb::EMPTY,
+            packs: Vec::new(),
+            objects: Vec::new(),
+        }
+    }
+}
+
+/// A ray prepared for four-wide box tests (the same bounds as [`super::bvh4`]'s).
+#[derive(Debug, Clone, Copy)]
+struct Query4 {
+    origin: [f32x4; 3],
+    inv: [f32x4; 3],
+    /// `inv` times `1 + 2 gamma(3)`, for far distances rounded up.
+    inv_far: [f32x4; 3],
+    /// `inv` times `1 - 2 gamma(3)`, for near distances rounded down.
+    inv_near: [f32x4; 3],
+    neg: [bool; 3],
+    infinite_inv: bool,
+}
+
+impl Query4 {
+    #[inline(always)]
+    fn new(q: &RayQuery) -> Self {
+        let o = q.ray.origin;
+        let i = q.inv_dir;
+        let f = i * (1.0 + 2.0 * gamma(3));
+        let n = i * (1.0 - 2.0 * gamma(3));
+        Self {
+            origin: [f32x4::splat(o.x), f32x4::splat(o.y), f32x4::splat(o.z)],
+            inv: [f32x4::splat(i.x), f32x4::splat(i.y), f32x4::splat(i.z)],
+            inv_far: [f32x4::splat(f.x), f32x4::splat(f.y), f32x4::splat(f.z)],
+            inv_near: [f32x4::splat(n.x), f32x4::splat(n.y), f32x4::splat(n.z)],
+            neg: q.dir_is_neg,
+            infinite_inv: !i.is_finite(),
+        }
+    }
+}
+
+/// Enter distances of the four children of `node` and which of them the ray enters
+/// within `[t_min, t_max]` (bit `i` for child `i`): the test of [`super::bvh4`].
+#[inline(always)]
+fn test<K: Kernel>(node: &SphereNode, q: &Query4, t_min: f32, t_max: f32) -> (f32x4, u32) {
+    let (near_inv, far_inv) = if K::NUMERICS.safe_boxes {
+        (&q.inv_near, &q.inv_far)
+    } else {
+        (&q.inv, &q.inv)
+    };
+    let pick = |axis: usize| {
+        let (lo, hi) = if q.neg[axis] {
+            (node.max[axis], node.min[axis])
+        } else {
+            (node.min[axis], node.max[axis])
+        };
+        (
+            (lo - q.origin[axis]) * near_inv[axis],
+            (hi - q.origin[axis]) * far_inv[axis],
+        )
+    };
+    let (mut nx, mut fx) = pick(0);
+    let (mut ny, mut fy) = pick(1);
+    let (mut nz, mut fz) = pick(2);
+    if K::NUMERICS.safe_boxes && q.infinite_inv {
+        // 0 * inf: a ray running inside a slab plane; that slab must not cut the interval.
+        let lo = f32x4::splat(f32::NEG_INFINITY);
+        let hi = f32x4::splat(f32::INFINITY);
+        nx = nx.is_nan().select(lo, nx);
+        ny = ny.is_nan().select(lo, ny);
+        nz = nz.is_nan().select(lo, nz);
+        fx = fx.is_nan().select(hi, fx);
+        fy = fy.is_nan().select(hi, fy);
+        fz = fz.is_nan().select(hi, fz);
+    }
+    let t0 = nx.fast_max(ny).fast_max(nz).fast_max(f32x4::splat(t_min));
+    let t1 = fx.fast_min(fy).fast_min(fz).fast_min(f32x4::splat(t_max));
+    (t0, t0.simd_le(t1).to_bitmask() & node.lanes)
+}
+
+impl SphereTree {
+    /// Builds the tree over `items` (each sphere with its scene object) with `method`;
+    /// returns it and the stats of the binary tree it was collapsed from.
+    pub(super) fn build(mut items: Vec<(Sphere, u32)>, method: SplitMethod) -> (Self, BvhStats) {
+        let mut bvh = Bvh::build_packed(items.len(), |k| items[k].0.bounds(), method);
+        let order = bvh.make_items_contiguous();
+        let stats = bvh.stats();
+        super::permute_in_place(&mut items, order);
+        let nodes2 = bvh.nodes();
+        let mut tree = Self {
+            nodes: Vec::with_capacity(nodes2.len() / 2 + 1),
+            packs: Vec::with_capacity(items.len().div_ceil(4)),
+            objects: Vec::with_capacity(items.len().div_ceil(4) * 4),
+            ..Self::default()
+        };
+        if let Some(root) = nodes2.first() {
+            tree.bounds = root.bounds;
+            tree.root = if root.is_leaf() {
+                tree.leaf(&items, root)
+            } else {
+                (tree.collapse(nodes2, 0, &items), 0)
+            };
+        }
+        (tree, stats)
+    }
+
+    /// Packs the spheres of binary leaf `n`; returns its child reference.
+    fn leaf(&mut self, items: &[(Sphere, u32)], n: &Node) -> (u32, u16) {
+        let first = self.packs.len() as u32;
+        let run = &items[n.offset as usize..n.offset as usize + n.count as usize];
+        for chunk in run.chunks(4) {
+            let spheres: Vec<Sphere> = chunk.iter().map(|(s, _)| *s).collect();
+            self.packs.push(SpherePack::new(&spheres));
+            self.objects
+                .extend((0..4).map(|lane| chunk.get(lane).map_or(u32::MAX, |(_, o)| *o)));
+        }
+        (first, n.count.div_ceil(4))
+    }
+
+    /// Builds the wide node for binary inner node `i` (the collapse of [`super::bvh4`]:
+    /// the largest inner child is opened until there are four); returns its index.
+    fn collapse(&mut self, nodes2: &[Node], i: usize, items: &[(Sphere, u32)]) -> u32 {
+        let mut kids = [i + 1, nodes2[i].offset as usize, 0, 0];
+        let mut len = 2;
+        while len < 4 {
+            let mut open = None;
+            let mut largest = f32::NEG_INFINITY;
+            for (k, &c) in kids[..len].iter().enumerate() {
+                let area = nodes2[c].bounds.surface_area();
+                if !nodes2[c].is_leaf() && area > largest {
+                    largest = area;
+                    open = Some(k);
+                }
+            }
+            let Some(k) = open else { break };
+            let c = kids[k];
+            kids.copy_within(k + 1..len, k + 2);
+            kids[k] = c + 1;
+            kids[k + 1] = nodes2[c].offset as usize;
+            len += 1;
+        }
+        let index = self.nodes.len();
+        self.nodes.push(SphereNode {
+            min: [f32x4::splat(f32::INFINITY); 3],
+            max: [f32x4::splat(f32::NEG_INFINITY); 3],
+            child: [0; 4],
+            packs: [EMPTY; 4],
+            lanes: 0,
+        });
+        let mut min = [[f32::INFINITY; 4]; 3];
+        let mut max = [[f32::NEG_INFINITY; 4]; 3];
+        let mut child = [0u32; 4];
+        let mut packs = [EMPTY; 4];
+        for (lane, &c) in kids[..len].iter().enumerate() {
+            let n = nodes2[c];
+            for axis in 0..3 {
+                min[axis][lane] = n.bounds.min[axis];
+                max[axis][lane] = n.bounds.max[axis];
+            }
+            (child[lane], packs[lane]) = if n.is_leaf() {
+                self.leaf(items, &n)
+            } else {
+                (self.collapse(nodes2, c, items), 0)
+            };
+        }
+        self.nodes[index] = SphereNode {
+            min: min.map(f32x4::from),
+            max: max.map(f32x4::from),
+            child,
+            packs,
+            lanes: (1u32 << len) - 1,
+        };
+        index as u32
+    }
+
+    /// Whether the scene has no spheres.
+    pub(super) fn is_empty(&self) -> bool {
+        self.packs.is_empty()
+    }
+
+    /// The number of wide nodes.
+    pub(super) fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The packs (for the memory count).
+    pub(super) fn pack_count(&self) -> usize {
+        self.packs.len()
+    }
+
+    /// The lanes' objects (for the memory count).
+    pub(super) fn object_slots(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// Tests the packs `first..first + packs` and keeps the nearest hit at most `t_max`
+    /// (lane order, each at most as far as the nearest so far: the same winner as testing
+    /// the spheres one by one).
+    #[inline(always)]
+    fn leaf_nearest<K: Kernel>(
+        &self,
+        first: u32,
+        packs: u32,
+        r4: &Ray4,
+        t_min: f32,
+        t_max: &mut f32,
+        hit: &mut u32,
+    ) {
+        for p in first..first + packs {
+            let (t, mut lanes) = K::sphere_pack(&self.packs[p as usize], r4, t_min, *t_max);
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros();
+                lanes &= lanes - 1;
+                if t[lane as usize] <= *t_max {
+                    *t_max = t[lane as usize];
+                    *hit = p * 4 + lane;
+                }
+            }
+        }
+    }
+
+    /// The nearest sphere `ray` hits in `[t_min, t_max]`: its distance and scene object.
+    #[inline]
+    pub(super) fn intersect<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        mut t_max: f32,
+    ) -> Option<(f32, u32)> {
+        const NONE: u32 = u32::MAX;
+        let (mut child, root_packs) = self.root;
+        if root_packs == EMPTY {
+            return None;
+        }
+        let r4 = Ray4::new(&q.ray);
+        let mut hit = NONE;
+        let found = |hit: u32, t: f32| (hit != NONE).then(|| (t, self.objects[hit as usize]));
+        if root_packs > 0 {
+            if K::aabb(&self.bounds, q, t_min, t_max) {
+                self.leaf_nearest::<K>(child, root_packs.into(), &r4, t_min, &mut t_max, &mut hit);
+            }
+            return found(hit, t_max);
+        }
+        let q4 = Query4::new(q);
+        let entries = &mut stack.entries;
+        let mut top = 0usize;
+        let mut packs = 0u32;
+        loop {
+            if packs == 0 {
+                let n = &self.nodes[child as usize];
+                let (t0, mut mask) = test::<K>(n, &q4, t_min, t_max);
+                if mask != 0 {
+                    let t0 = t0.to_array();
+                    let a = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        (child, packs) = (n.child[a], n.packs[a].into());
+                        continue;
+                    }
+                    let b = mask.trailing_zeros() as usize;
+                    mask &= mask - 1;
+                    if mask == 0 {
+                        // The nearer goes on (the first on a tie), the other waits.
+                        let (near, far) = if t0[b] < t0[a] { (b, a) } else { (a, b) };
+                        entries[top] = Entry {
+                            child: n.child[far],
+                            packs: n.packs[far].into(),
+                            t: t0[far],
+                        };
+                        top += 1;
+                        (child, packs) = (n.child[near], n.packs[near].into());
+                        continue;
+                    }
+                    // Three or four: sorted nearest first (ties in child order), the
+                    // others kept for later, farthest deepest.
+                    let mut hits = [(0usize, 0f32); 4];
+                    hits[0] = (a, t0[a]);
+                    hits[1] = (b, t0[b]);
+                    if t0[b] < t0[a] {
+                        hits.swap(0, 1);
+                    }
+                    let mut k = 2;
+                    while mask != 0 {
+                        let lane = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let mut j = k;
+                        while j > 0 && hits[j - 1].1 > t0[lane] {
+                            hits[j] = hits[j - 1];
+                            j -= 1;
+                        }
+                        hits[j] = (lane, t0[lane]);
+                        k += 1;
+                    }
+                    for &(lane, t) in hits[1..k].iter().rev() {
+                        entries[top] = Entry {
+                            child: n.child[lane],
+                            packs: n.packs[lane].into(),
+                            t,
+                        };
+                        top += 1;
+                    }
+                    let lane = hits[0].0;
+                    (child, packs) = (n.child[lane], n.packs[lane].into());
+                    continue;
+                }
+            } else {
+                self.leaf_nearest::<K>(child, packs, &r4, t_min, &mut t_max, &mut hit);
+            }
+            // Next: the nearest pending child the ray may still reach before `t_max`.
+            loop {
+                if top == 0 {
+                    return found(hit, t_max);
+                }
+                top -= 1;
+                let e = entries[top];
+                if e.t <= t_max {
+                    (child, packs) = (e.child, e.packs);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Whether some sphere blocks `ray` in `[t_min, t_max]`: stops at the first found.
+    /// Any blocker will do, so children are taken in slot order, unsorted: a node's leaves
+    /// are tested at once, its inner children kept for later (sorting them nearest first
+    /// cost more than it saved on many-spheres' shadow rays).
+    #[inline]
+    pub(super) fn occluded<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+    ) -> bool {
+        let (root, root_packs) = self.root;
+        if root_packs == EMPTY {
+            return false;
+        }
+        let r4 = Ray4::new(&q.ray);
+        let blocks = |first: u32, packs: u32| {
+            self.packs[first as usize..(first + packs) as usize]
+                .iter()
+                .any(|p| K::sphere_pack(p, &r4, t_min, t_max).1 != 0)
+        };
+        if root_packs > 0 {
+            return K::aabb(&self.bounds, q, t_min, t_max) && blocks(root, root_packs.into());
+        }
+        let q4 = Query4::new(q);
+        let entries = &mut stack.entries;
+        let mut top = 0usize;
+        let mut node = root;
+        loop {
+            let n = &self.nodes[node as usize];
+            let (_, mut mask) = test::<K>(n, &q4, t_min, t_max);
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                match n.packs[lane] {
+                    0 => {
+                        entries[top].child = n.child[lane];
+                        top += 1;
+                    }
+                    packs => {
+                        if blocks(n.child[lane], packs.into()) {
+                            return true;
+                        }
+                    }
+                }
+            }
+            if top == 0 {
+                return false;
+            }
+            top -= 1;
+            node = entries[top].child;
+        }
+    }
+}
