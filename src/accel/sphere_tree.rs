@@ -46,16 +46,20 @@ struct Entry {
     t: f32,
 }
 
-/// A traversal stack, reused from ray to ray.
+/// A traversal stack, reused from ray to ray, and the leaf that blocked the thread's last
+/// blocked shadow ray.
 #[derive(Debug, Clone)]
 pub struct Stack {
     entries: [Entry; STACK_SIZE],
+    /// That leaf as `(node, lane)`; at first none (no such node).
+    blocker: (u32, u8),
 }
 
 impl Default for Stack {
     fn default() -> Self {
         Self {
             entries: [Entry::default(); STACK_SIZE],
+            blocker: (u32::MAX, 0),
         }
     }
 }
@@ -402,6 +406,15 @@ impl SphereTree {
     /// Any blocker will do, so children are taken in slot order, unsorted: a node's leaves
     /// are tested at once, its inner children kept for later (sorting them nearest first
     /// cost more than it saved on many-spheres' shadow rays).
+    ///
+    /// First, with the robust kernel, the leaf that blocked this thread's last blocked
+    /// shadow ray is tried (a shadow cache: neighbouring points' shadow rays tend to meet
+    /// the same spheres). The answer is the walk's, whatever is remembered: the leaf is
+    /// tested exactly as the walk tests it, its box in its node and then its packs, and a
+    /// ray that enters a box by that test enters every box around it by the same test
+    /// (each rounded step is monotonic in the box's corners, and a node's box contains
+    /// its children's), so the walk would reach that leaf too, or stop earlier. The
+    /// naive kernel's box test (a NaN slab is not healed) has no such order, so it walks.
     #[inline]
     pub(super) fn occluded<K: Kernel>(
         &self,
@@ -424,6 +437,19 @@ impl SphereTree {
             return K::aabb(&self.bounds, q, t_min, t_max) && blocks(root, root_packs.into());
         }
         let q4 = Query4::new(q);
+        let cache = K::NUMERICS.safe_boxes;
+        if cache {
+            // A remembered slot of another tree (a scratch reused across scenes) is
+            // still a leaf test of this one, or no leaf, and then skipped.
+            let (node, lane) = (stack.blocker.0, usize::from(stack.blocker.1));
+            if let Some(n) = self.nodes.get(node as usize)
+                && !matches!(n.packs[lane], 0 | EMPTY)
+                && test::<K>(n, &q4, t_min, t_max).1 >> lane & 1 == 1
+                && blocks(n.child[lane], n.packs[lane].into())
+            {
+                return true;
+            }
+        }
         let entries = &mut stack.entries;
         let mut top = 0usize;
         let mut node = root;
@@ -440,6 +466,9 @@ impl SphereTree {
                     }
                     packs => {
                         if blocks(n.child[lane], packs.into()) {
+                            if cache {
+                                stack.blocker = (node, lane as u8);
+                            }
                             return true;
                         }
                     }
@@ -450,6 +479,138 @@ impl SphereTree {
             }
             top -= 1;
             node = entries[top].child;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Ray;
+    use crate::geom::numerics::{Naive, NaiveSpheres, Robust};
+    use crate::rng::Rng;
+    use glam::Vec3;
+
+    /// A cloud of small spheres like many-spheres', each its own object.
+    fn cloud(rng: &mut Rng, n: usize) -> Vec<(Sphere, u32)> {
+        (0..n)
+            .map(|i| {
+                let c = Vec3::new(
+                    rng.f32() * 20.0 - 10.0,
+                    rng.f32() * 6.0,
+                    rng.f32() * 20.0 - 10.0,
+                );
+                (Sphere::new(c, 0.05 + rng.f32() * 0.15), i as u32)
+            })
+            .collect()
+    }
+
+    fn nearest(spheres: &[(Sphere, u32)], ray: &Ray, t_max: f32) -> Option<f32> {
+        spheres
+            .iter()
+            .filter_map(|(s, _)| s.intersect(ray, 1e-4, t_max))
+            .min_by(f32::total_cmp)
+    }
+
+    /// Shadow rays from a grid of points under the cloud toward a light above it, in
+    /// scan order, so neighbours share blockers: the remembered leaf answers many of them,
+    /// and every answer is brute force's and a fresh walk's.
+    fn shadow_rays_agree<K: Kernel>(method: SplitMethod) -> (usize, usize, (u32, u8)) {
+        let mut rng = Rng::seeded(0x5eed_0f5a_d0e5);
+        let spheres = cloud(&mut rng, 3000);
+        let (tree, _) = SphereTree::build(spheres.clone(), method);
+        let light = Vec3::new(10.0, 30.0, 20.0);
+        let mut stack = Stack::default();
+        let (mut blocked, mut remembered) = (0, 0);
+        for k in 0..4000 {
+            let p = Vec3::new(
+                -8.0 + (k % 80) as f32 * 0.2,
+                0.0,
+                -8.0 + (k / 80) as f32 * 0.3,
+            );
+            let to = light - p;
+            let ray = Ray::new(p, to.normalize());
+            let t_max = to.length();
+            let q = RayQuery::new(ray);
+            let expect = nearest(&spheres, &ray, t_max).is_some();
+            let before = stack.blocker;
+            let got = tree.occluded::<K>(&q, &mut stack, 1e-4, t_max);
+            let fresh = tree.occluded::<K>(&q, &mut Stack::default(), 1e-4, t_max);
+            assert_eq!(
+                got, fresh,
+                "ray {k}: the remembered leaf changed the answer"
+            );
+            if K::NUMERICS.stable_spheres && K::NUMERICS.safe_boxes {
+                assert_eq!(got, expect, "ray {k}");
+            }
+            blocked += usize::from(got);
+            remembered += usize::from(got && stack.blocker == before);
+        }
+        (blocked, remembered, stack.blocker)
+    }
+
+    #[test]
+    fn shadow_rays_through_a_cloud_agree_with_brute_force_and_reuse_blockers() {
+        for method in [SplitMethod::Sah, SplitMethod::Spec] {
+            // Blocked rays whose blocking leaf was the one remembered.
+            let (blocked, remembered, _) = shadow_rays_agree::<Robust>(method);
+            assert!(blocked > 400, "{method:?}: only {blocked} rays blocked");
+            assert!(
+                remembered * 4 > blocked,
+                "{method:?}: the remembered leaf answered {remembered} of {blocked}"
+            );
+            shadow_rays_agree::<NaiveSpheres>(method);
+            let (blocked, _, blocker) = shadow_rays_agree::<Naive>(method);
+            // The naive kernel never remembers (its box test has no order to rely on).
+            assert!(blocked > 400);
+            assert_eq!(blocker, Stack::default().blocker);
+        }
+    }
+
+    #[test]
+    fn a_blocker_remembered_from_another_tree_changes_nothing() {
+        let mut rng = Rng::seeded(42);
+        let big = cloud(&mut rng, 2000);
+        let small = cloud(&mut rng, 40);
+        let (big_tree, _) = SphereTree::build(big, SplitMethod::Sah);
+        let (small_tree, _) = SphereTree::build(small.clone(), SplitMethod::Sah);
+        let light = Vec3::new(10.0, 30.0, 20.0);
+        for k in 0..2000 {
+            let p = Vec3::new(rng.f32() * 20.0 - 10.0, 0.0, rng.f32() * 20.0 - 10.0);
+            let to = light - p;
+            let ray = Ray::new(p, to.normalize());
+            let q = RayQuery::new(ray);
+            // Whatever the big tree left behind, the small tree answers as a fresh walk.
+            let mut stack = Stack::default();
+            big_tree.occluded::<Robust>(&q, &mut stack, 1e-4, to.length());
+            let got = small_tree.occluded::<Robust>(&q, &mut stack, 1e-4, to.length());
+            assert_eq!(got, nearest(&small, &ray, to.length()).is_some(), "ray {k}");
+        }
+    }
+
+    #[test]
+    fn nearest_hits_agree_with_brute_force() {
+        let mut rng = Rng::seeded(7);
+        let spheres = cloud(&mut rng, 3000);
+        for method in [SplitMethod::Sah, SplitMethod::Spec] {
+            let (tree, _) = SphereTree::build(spheres.clone(), method);
+            let mut stack = Stack::default();
+            for k in 0..3000 {
+                let o = Vec3::new(rng.f32() * 30.0 - 15.0, 8.0, 16.0);
+                let target = Vec3::new(
+                    rng.f32() * 20.0 - 10.0,
+                    rng.f32() * 6.0,
+                    rng.f32() * 20.0 - 10.0,
+                );
+                let ray = Ray::new(o, (target - o).normalize());
+                let q = RayQuery::new(ray);
+                let got = tree.intersect::<Robust>(&q, &mut stack, 1e-4, f32::INFINITY);
+                assert_eq!(
+                    got.map(|h| h.0),
+                    nearest(&spheres, &ray, f32::INFINITY),
+                    "{method:?}, ray {k}"
+                );
+            }
         }
     }
 }
