@@ -308,6 +308,17 @@ impl Diagnostic {
         self
     }
 
+    /// With the help that explains an `inf` the file did not write: a number beyond f32's
+    /// range (`1e39`), when `infinite`.
+    #[must_use]
+    pub fn with_f32_range_help(self, infinite: bool) -> Self {
+        if infinite && self.help.is_none() {
+            self.with_help(F32_RANGE_HELP)
+        } else {
+            self
+        }
+    }
+
     /// [`Self::with_related`] when there is a place.
     #[must_use]
     pub fn with_related_opt(self, location: Option<Location>, label: impl Into<String>) -> Self {
@@ -414,6 +425,11 @@ impl SceneError {
     }
 }
 
+/// The help of [`Diagnostic::with_f32_range_help`]; dropped once located if the file
+/// itself writes `inf` there.
+pub const F32_RANGE_HELP: &str =
+    "ronray computes in single precision (f32): a number beyond about ±3.4e38 becomes infinite";
+
 /// A number as messages print it: `-1e-6`, `0.5`, `NaN`, `inf` (Rust's shortest
 /// round-trip form).
 #[must_use]
@@ -436,7 +452,8 @@ pub fn finite(arg: &'static str, what: &str, x: f32) -> Result<f32, Diagnostic> 
             arg,
             format!("{what} must be a finite number, found {}", num(x)),
         )
-        .with_label("expected a finite number"))
+        .with_label("expected a finite number")
+        .with_f32_range_help(x.is_infinite()))
     }
 }
 
@@ -449,7 +466,8 @@ pub fn finite_vec(arg: &'static str, what: &str, v: glam::Vec3) -> Result<glam::
             arg,
             format!("{what} must have finite components, found {}", vec3(v)),
         )
-        .with_label("expected three finite numbers"))
+        .with_label("expected three finite numbers")
+        .with_f32_range_help(v.to_array().iter().any(|c| c.is_infinite())))
     }
 }
 
@@ -462,6 +480,7 @@ pub fn finite_non_negative(arg: &'static str, what: &str, x: f32) -> Result<f32,
             arg,
             format!("{what} must be a finite number >= 0, found {}", num(x)),
         )
-        .with_label("expected a finite number >= 0"))
+        .with_label("expected a finite number >= 0")
+        .with_f32_range_help(x.is_infinite()))
     }
 }

@@ -107,7 +107,8 @@ pub fn check_args(args: &ObjArgs) -> Result<(&Path, ShaderId, Vec3), Diagnostic>
                 vec3(offset)
             ),
         )
-        .with_label("expected three finite numbers"));
+        .with_label("expected three finite numbers")
+        .with_f32_range_help(offset.to_array().iter().any(|c| c.is_infinite())));
     }
     if !args.scale.is_finite() {
         return Err(Diagnostic::invalid(
@@ -117,7 +118,8 @@ pub fn check_args(args: &ObjArgs) -> Result<(&Path, ShaderId, Vec3), Diagnostic>
                 num(args.scale)
             ),
         )
-        .with_label("expected a finite number"));
+        .with_label("expected a finite number")
+        .with_f32_range_help(args.scale.is_infinite()));
     }
     Ok((path, shader, offset))
 }

@@ -245,8 +245,15 @@ impl Locator<'_> {
     /// related values located.
     pub(crate) fn locate(&self, mut d: Diagnostic) -> Diagnostic {
         let span = self.node_span(&d.path, d.at_key);
-        if let Some((start, _)) = span {
+        if let Some((start, end)) = span {
             d.order = start;
+            // The value is written `inf`: f32's range is not the reason.
+            let text = self.source.text().get(start..end).unwrap_or("");
+            if d.help.as_deref() == Some(crate::diagnostic::F32_RANGE_HELP)
+                && text.to_ascii_lowercase().contains("inf")
+            {
+                d.help = None;
+            }
         }
         // A value the scene leaves out is marked at its item's name: say which.
         if d.label.is_none()

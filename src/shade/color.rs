@@ -98,7 +98,8 @@ impl Color {
                     crate::diagnostic::vec3(rgb)
                 ),
             )
-            .with_label("expected three finite numbers"))
+            .with_label("expected three finite numbers")
+            .with_f32_range_help(rgb.to_array().iter().any(|c| c.is_infinite())))
         }
     }
 }
