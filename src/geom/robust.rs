@@ -95,7 +95,11 @@ pub fn next_float_down(x: f32) -> f32 {
 /// the error box onto the normal, then each coordinate is rounded one float further away, so
 /// the new origin is guaranteed to lie on the side of the surface the ray travels into
 /// (pbrt-v4 `OffsetRayOrigin`).
-#[inline]
+///
+/// Always inlined: called out of line, its vector arguments went through memory, and
+/// reading them back as pairs stalled on the caller's single-float stores (13 % of
+/// spheres-planes' samples in `perf`, for 6 % of its instructions).
+#[inline(always)]
 #[must_use]
 pub fn offset_ray_origin(p: Vec3, p_error: Vec3, n: Vec3, w: Vec3) -> Vec3 {
     let d = n.abs().dot(p_error);
