@@ -20,3 +20,22 @@ pub(crate) mod spheres;
 pub use crate::diagnostic::{
     Diagnostic, Location, finite, finite_non_negative, finite_vec, num, vec3,
 };
+
+/// The `file` of an import, refused when it is missing or written as an empty name (which
+/// would resolve to the scene's own folder): "`needs`, but `file` is missing".
+pub(crate) fn file_given<'a>(
+    file: Option<&'a std::path::Path>,
+    as_written: Option<&str>,
+    needs: &str,
+    what: &str,
+) -> Result<&'a std::path::Path, Diagnostic> {
+    let path =
+        file.ok_or_else(|| Diagnostic::invalid("file", format!("{needs}, but `file` is missing")))?;
+    if as_written.is_some_and(|w| w.trim().is_empty()) {
+        return Err(
+            Diagnostic::invalid("file", format!("{needs}, but `file` is an empty name"))
+                .with_label(format!("expected the path of {what}")),
+        );
+    }
+    Ok(path)
+}

@@ -79,20 +79,12 @@ pub fn import(args: &ObjArgs) -> Result<ObjImport, Diagnostic> {
 /// # Errors
 /// The first of them that fails.
 pub fn check_args(args: &ObjArgs) -> Result<(&Path, ShaderId, Vec3), Diagnostic> {
-    let path = args.file.as_deref().ok_or_else(|| {
-        Diagnostic::invalid("file", "mesh needs an OBJ file, but `file` is missing")
-    })?;
-    if args
-        .file_as_written
-        .as_deref()
-        .is_some_and(|w| w.trim().is_empty())
-    {
-        return Err(Diagnostic::invalid(
-            "file",
-            "mesh needs an OBJ file, but `file` is an empty name",
-        )
-        .with_label("expected the path of an OBJ file"));
-    }
+    let path = super::file_given(
+        args.file.as_deref(),
+        args.file_as_written.as_deref(),
+        "mesh needs an OBJ file",
+        "an OBJ file",
+    )?;
     let shader = args.shader.ok_or_else(|| {
         Diagnostic::invalid("shader", "mesh needs a shader, but `shader` is missing")
     })?;

@@ -34,20 +34,12 @@ pub struct SpheresArgs {
 /// a non-finite coordinate, an index with no shader; and at the same place a radius that
 /// [`Sphere::try_new`] refuses (the rule of `Sphere` objects).
 pub fn import(args: &SpheresArgs) -> Result<Vec<(Sphere, ShaderId)>, Diagnostic> {
-    let path = args.file.as_deref().ok_or_else(|| {
-        Diagnostic::invalid("file", "sphere list needs a file, but `file` is missing")
-    })?;
-    if args
-        .file_as_written
-        .as_deref()
-        .is_some_and(|w| w.trim().is_empty())
-    {
-        return Err(Diagnostic::invalid(
-            "file",
-            "sphere list needs a file, but `file` is an empty name",
-        )
-        .with_label("expected the path of a sphere file"));
-    }
+    let path = super::file_given(
+        args.file.as_deref(),
+        args.file_as_written.as_deref(),
+        "sphere list needs a file",
+        "a sphere file",
+    )?;
     if args.shaders.is_empty() {
         return Err(Diagnostic::invalid(
             "shaders",
