@@ -164,10 +164,10 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
     let mut effects = Vec::new();
     let mut most = Needs::default();
     let mut by_kind: [Vec<String>; 4] = Default::default();
-    // The cause of the last object that called for an effect, with its path and kind: the
-    // objects of a sphere list share one path, and 100,000 spheres written out one by one
-    // took four fifths of such a scene's load.
-    let mut last: Option<(&ScenePath, &'static str, String)> = None;
+    // The last object each list considered: a cause is a function of the object's path
+    // and kind, so the objects of one sphere list after the first add nothing (formatting
+    // the cause of each of 100,000 spheres was 5 % of many-spheres' instructions).
+    let mut last: [Option<(&ScenePath, &str)>; 4] = [None; 4];
     for (object, path) in input.objects {
         let needs = input.shaders.needs(object.shader);
         most = most.union(needs);
@@ -185,20 +185,17 @@ pub(crate) fn derive(input: &PlanInput) -> EffectPlan {
             needs.reflections > 0,
             needs.refractions > 0,
         ];
-        if !flags.contains(&true) {
-            continue;
-        }
-        let cause = match last.take() {
-            Some((p, k, cause)) if p == path && k == kind_name => cause,
-            _ => format!("{path} ({kind_name}, {})", shader_words(input.def, path)),
-        };
-        for (list, on) in by_kind.iter_mut().zip(flags) {
+        for ((list, on), last) in by_kind.iter_mut().zip(flags).zip(&mut last) {
+            if !on || *last == Some((path, kind_name)) {
+                continue;
+            }
+            *last = Some((path, kind_name));
+            let cause = format!("{path} ({kind_name}, {})", shader_words(input.def, path));
             // A sphere list gives many objects one path: name it once.
-            if on && list.last() != Some(&cause) {
-                list.push(cause.clone());
+            if list.last() != Some(&cause) {
+                list.push(cause);
             }
         }
-        last = Some((path, kind_name, cause));
     }
     let [shadow_objects, uv, reflection, refraction] = by_kind;
     // Shadows need both a shader that reads light and a light.
