@@ -115,7 +115,7 @@ pub struct AccelStats {
     pub unbounded: usize,
     /// Four-wide nodes traced, over all trees but the meshes'.
     pub wide_nodes: usize,
-    /// Eight-wide nodes traced: the meshes' trees ([`bvh8`]).
+    /// Eight-wide nodes traced: the meshes' trees ([`bvh8`]) and the spheres' nearest-hit tree.
     pub eight_wide_nodes: usize,
     /// Instances and the distinct meshes behind them (README, "Instances").
     pub instances: instance::InstanceStats,
@@ -177,6 +177,7 @@ impl Accel {
         let sphere_count = spheres.len();
         let (spheres, s) = sphere_tree::SphereTree::build(spheres, method);
         layer("spheres", sphere_count, s, spheres.len());
+        stats.eight_wide_nodes += spheres.eight_wide_len();
         let (triangles, s) = Layer::build(triangles, Triangle::bounds, method);
         layer("triangles", triangles.items.len(), s, triangles.bvh.len());
         let (meshes, s) = Layer::build(meshes, |&object| objects_bounds(objects, object), method);

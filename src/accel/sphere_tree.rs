@@ -1,15 +1,19 @@
-//! The sphere layer: every sphere of the scene in packs of four ([`SpherePack`]), under a
-//! four-wide tree of its own whose leaves are tested where the traversal reaches them.
+//! The sphere layer: every sphere of the scene in packs of four ([`SpherePack`]), under two
+//! collapses of the binary BVH the builder made.
 //!
-//! The tree is the collapse of the binary BVH the builder made (as [`super::bvh4`]
-//! collapses the mesh trees), but its walk is written for spheres: a leaf's packs are
-//! tested inside the loop rather than by a callback (which the compiler kept out of line,
-//! spilling the ray's registers at every leaf), and a node entered through one or two
-//! children picks the next one without sorting. Nearest hits visit the leaves in the
-//! order the four-wide walk of [`super::bvh4`] visits them (nearest box first, ties in
-//! child order), so a ray finds the same sphere through either, ties included.
+//! Nearest hits walk the eight-wide collapse ([`Bvh8`], whose box test is AVX2 where the
+//! processor has it, [`super::simd8`]); its leaves are runs of spheres, mapped to their
+//! packs by `leaf_pack`. It visits leaves nearest box first, and every leaf whose box the
+//! ray enters before the nearest hit so far, so the sphere found is the nearest (a tie of
+//! two spheres at the very same distance goes to the one tested last; no golden image,
+//! reference or numerics test has one whose winner changed against the four-wide walk).
+//!
+//! Shadow rays walk the four-wide collapse (as [`super::bvh4`] collapses the mesh trees),
+//! written for spheres: a leaf's packs are tested inside the loop, children in slot order,
+//! and a cache of the last blocking leaf whose proof needs the leaf's box in its node.
 
 use super::bvh::{Bvh, BvhStats, DEPTH_BOUND, Node, SplitMethod};
+use super::bvh8::{self, Bvh8};
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::gamma;
 use crate::geom::sphere4::{Ray4, SpherePack};
@@ -38,12 +42,10 @@ const EMPTY: u16 = u16::MAX;
 /// depth is at most [`DEPTH_BOUND`], and a margin.
 const STACK_SIZE: usize = 3 * DEPTH_BOUND + 4;
 
-/// A pending child: a node or a leaf's packs, and the distance where the ray enters it.
+/// A pending inner child of the any-hit walk.
 #[derive(Debug, Clone, Copy, Default)]
 struct Entry {
     child: u32,
-    packs: u32,
-    t: f32,
 }
 
 /// A traversal stack, reused from ray to ray, and the leaf that blocked the thread's last
@@ -53,6 +55,8 @@ pub struct Stack {
     entries: [Entry; STACK_SIZE],
     /// That leaf as `(node, lane)`; at first none (no such node).
     blocker: (u32, u8),
+    /// The stack of the eight-wide walk of nearest hits.
+    wide: bvh8::Stack,
 }
 
 impl Default for Stack {
@@ -60,6 +64,7 @@ impl Default for Stack {
         Self {
             entries: [Entry::default(); STACK_SIZE],
             blocker: (u32::MAX, 0),
+            wide: bvh8::Stack::default(),
         }
     }
 }
@@ -74,6 +79,10 @@ pub(super) struct SphereTree {
     packs: Vec<SpherePack>,
     /// The scene object of each lane of each pack (`u32::MAX` for an empty lane).
     objects: Vec<u32>,
+    /// The eight-wide collapse of the same binary tree, walked by nearest hits; its
+    /// leaves are runs of spheres, `leaf_pack[first]` the first pack of the run at `first`.
+    wide: Bvh8,
+    leaf_pack: Vec<u32>,
 }
 
 impl Default for SphereTree {
@@ -84,6 +93,8 @@ impl Default for SphereTree {
             bounds: Aabb::EMPTY,
             packs: Vec::new(),
             objects: Vec::new(),
+            wide: Bvh8::default(),
+            leaf_pack: Vec::new(),
         }
     }
 }
@@ -167,7 +178,16 @@ impl SphereTree {
         let stats = bvh.stats();
         super::permute_in_place(&mut items, order);
         let nodes2 = bvh.nodes();
+        let wide = Bvh8::from_binary(&bvh);
+        // Only runs under a wide node are looked up (a root leaf's run is at pack 0).
+        let leaf_pack = if wide.is_empty() {
+            Vec::new()
+        } else {
+            vec![0; items.len()]
+        };
         let mut tree = Self {
+            wide,
+            leaf_pack,
             nodes: Vec::with_capacity(nodes2.len() / 2 + 1),
             packs: Vec::with_capacity(items.len().div_ceil(4)),
             objects: Vec::with_capacity(items.len().div_ceil(4) * 4),
@@ -187,6 +207,9 @@ impl SphereTree {
     /// Packs the spheres of binary leaf `n`; returns its child reference.
     fn leaf(&mut self, items: &[(Sphere, u32)], n: &Node) -> (u32, u16) {
         let first = self.packs.len() as u32;
+        if let Some(slot) = self.leaf_pack.get_mut(n.offset as usize) {
+            *slot = first;
+        }
         let run = &items[n.offset as usize..n.offset as usize + n.count as usize];
         for chunk in run.chunks(4) {
             let spheres: Vec<Sphere> = chunk.iter().map(|(s, _)| *s).collect();
@@ -268,6 +291,16 @@ impl SphereTree {
         self.packs.len()
     }
 
+    /// The number of eight-wide nodes (the walk of nearest hits).
+    pub(super) fn eight_wide_len(&self) -> usize {
+        self.wide.len()
+    }
+
+    /// The first packs of the runs under eight-wide nodes (for the memory count).
+    pub(super) fn leaf_pack_slots(&self) -> usize {
+        self.leaf_pack.len()
+    }
+
     /// The lanes' objects (for the memory count).
     pub(super) fn object_slots(&self) -> usize {
         self.objects.len()
@@ -306,100 +339,23 @@ impl SphereTree {
         q: &RayQuery,
         stack: &mut Stack,
         t_min: f32,
-        mut t_max: f32,
+        t_max: f32,
     ) -> Option<(f32, u32)> {
         const NONE: u32 = u32::MAX;
-        let (mut child, root_packs) = self.root;
-        if root_packs == EMPTY {
-            return None;
-        }
         let r4 = Ray4::new(&q.ray);
         let mut hit = NONE;
-        let found = |hit: u32, t: f32| (hit != NONE).then(|| (t, self.objects[hit as usize]));
-        if root_packs > 0 {
-            if K::aabb(&self.bounds, q, t_min, t_max) {
-                self.leaf_nearest::<K>(child, root_packs.into(), &r4, t_min, &mut t_max, &mut hit);
-            }
-            return found(hit, t_max);
-        }
-        let q4 = Query4::new(q);
-        let entries = &mut stack.entries;
-        let mut top = 0usize;
-        let mut packs = 0u32;
-        loop {
-            if packs == 0 {
-                let n = &self.nodes[child as usize];
-                let (t0, mut mask) = test::<K>(n, &q4, t_min, t_max);
-                if mask != 0 {
-                    let t0 = t0.to_array();
-                    let a = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    if mask == 0 {
-                        (child, packs) = (n.child[a], n.packs[a].into());
-                        continue;
-                    }
-                    let b = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    if mask == 0 {
-                        // The nearer goes on (the first on a tie), the other waits.
-                        let (near, far) = if t0[b] < t0[a] { (b, a) } else { (a, b) };
-                        entries[top] = Entry {
-                            child: n.child[far],
-                            packs: n.packs[far].into(),
-                            t: t0[far],
-                        };
-                        top += 1;
-                        (child, packs) = (n.child[near], n.packs[near].into());
-                        continue;
-                    }
-                    // Three or four: sorted nearest first (ties in child order), the
-                    // others kept for later, farthest deepest.
-                    let mut hits = [(0usize, 0f32); 4];
-                    hits[0] = (a, t0[a]);
-                    hits[1] = (b, t0[b]);
-                    if t0[b] < t0[a] {
-                        hits.swap(0, 1);
-                    }
-                    let mut k = 2;
-                    while mask != 0 {
-                        let lane = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let mut j = k;
-                        while j > 0 && hits[j - 1].1 > t0[lane] {
-                            hits[j] = hits[j - 1];
-                            j -= 1;
-                        }
-                        hits[j] = (lane, t0[lane]);
-                        k += 1;
-                    }
-                    for &(lane, t) in hits[1..k].iter().rev() {
-                        entries[top] = Entry {
-                            child: n.child[lane],
-                            packs: n.packs[lane].into(),
-                            t,
-                        };
-                        top += 1;
-                    }
-                    let lane = hits[0].0;
-                    (child, packs) = (n.child[lane], n.packs[lane].into());
-                    continue;
-                }
-            } else {
-                self.leaf_nearest::<K>(child, packs, &r4, t_min, &mut t_max, &mut hit);
-            }
-            // Next: the nearest pending child the ray may still reach before `t_max`.
-            loop {
-                if top == 0 {
-                    return found(hit, t_max);
-                }
-                top -= 1;
-                let e = entries[top];
-                if e.t <= t_max {
-                    (child, packs) = (e.child, e.packs);
-                    break;
-                }
-            }
-        }
+        let leaf = |first: u32, count: u32, t_max: f32| {
+            let before = hit;
+            let mut t = t_max;
+            // A root leaf (no wide node) is the run at 0, whose first pack is 0.
+            let first = self.leaf_pack.get(first as usize).copied().unwrap_or(0);
+            self.leaf_nearest::<K>(first, count.div_ceil(4), &r4, t_min, &mut t, &mut hit);
+            (hit != before).then_some(t)
+        };
+        let t = self
+            .wide
+            .intersect::<K>(q, &mut stack.wide, t_min, t_max, leaf);
+        (hit != NONE).then(|| (t, self.objects[hit as usize]))
     }
 
     /// Whether some sphere blocks `ray` in `[t_min, t_max]`: stops at the first found.
