@@ -233,7 +233,14 @@ impl WatertightRay {
 /// exactly opposite values for it, so no ray slips between them.
 #[inline(always)]
 fn edge(a: f32, b: f32, c: f32, d: f32) -> f32 {
-    (f64::from(a) * f64::from(b) - f64::from(c) * f64::from(d)) as f32
+    edge_f64(a, b, c, d) as f32
+}
+
+/// [`edge`] before its rounding to f32: the products are exact in f64, the difference
+/// rounded once.
+#[inline(always)]
+fn edge_f64(a: f32, b: f32, c: f32, d: f32) -> f64 {
+    f64::from(a) * f64::from(b) - f64::from(c) * f64::from(d)
 }
 
 /// The watertight test on corners `a, b, c`; see [`Triangle::intersect`].
@@ -274,7 +281,22 @@ pub fn intersect_watertight_prepared(
     let e0 = edge(p1.x, p2.y, p1.y, p2.x);
     let e1 = edge(p2.x, p0.y, p2.y, p0.x);
     let e2 = edge(p0.x, p1.y, p0.y, p1.x);
-    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+    // An edge function that rounds to 0 in f32 is either exactly 0 (the ray through an edge)
+    // or a product too small for f32: a triangle within about 1e-22 of the ray, whose
+    // products of two coordinates underflow. Then all three are taken in f64, unrounded,
+    // which keeps their signs (pbrt-v4 falls back to double the same way). For coordinates
+    // above about 1e-15 a nonzero difference of two f32 products is never that small, so
+    // the fallback changes nothing there.
+    let (e0d, e1d, e2d) = if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+        (
+            edge_f64(p1.x, p2.y, p1.y, p2.x),
+            edge_f64(p2.x, p0.y, p2.y, p0.x),
+            edge_f64(p0.x, p1.y, p0.y, p1.x),
+        )
+    } else {
+        (f64::from(e0), f64::from(e1), f64::from(e2))
+    };
+    if (e0d < 0.0 || e1d < 0.0 || e2d < 0.0) && (e0d > 0.0 || e1d > 0.0 || e2d > 0.0) {
         return None;
     }
     p0.z *= w.sz;
@@ -285,7 +307,6 @@ pub fn intersect_watertight_prepared(
     // 1e12 from the ray origin (issue 10: meshes vanished from 1e13 on) and underflows for
     // tiny ones. In f64 the sums and products of f32 values neither overflow nor lose
     // the sign; t is rounded to f32 once.
-    let (e0d, e1d, e2d) = (f64::from(e0), f64::from(e1), f64::from(e2));
     let det = e0d + e1d + e2d;
     if det == 0.0 || !det.is_finite() {
         return None;
@@ -313,7 +334,7 @@ pub fn intersect_watertight_prepared(
     let (delta_x, delta_y, delta_z) = (f64::from(delta_x), f64::from(delta_y), f64::from(delta_z));
     let g2 = f64::from(gamma(2));
     let delta_e = 2.0 * (g2 * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-    let max_e = f64::from(Vec3::new(e0, e1, e2).abs().max_element());
+    let max_e = e0d.abs().max(e1d.abs()).max(e2d.abs());
     let delta_t = 3.0
         * (f64::from(gamma(3)) * max_e * max_zt + delta_e * max_zt + delta_z * max_e)
         * inv_det.abs();
@@ -510,6 +531,42 @@ mod tests {
         );
         assert!(!t.is_degenerate());
         assert!(t.normal().abs_diff_eq(Vec3::NEG_X, 1e-6), "{}", t.normal());
+    }
+
+    /// The watertight test at every scale down to f32's smallest normal numbers: the
+    /// products of two coordinates underflow f32 from about 1e-23, where the edge
+    /// functions fall back to f64 (before, tiny scenes faded and then vanished).
+    #[test]
+    fn tiny_triangles_are_hit_and_missed_as_at_scale_1() {
+        for e in (-36..=0).rev() {
+            let scale = 10f32.powi(e);
+            let tri = Triangle::new(
+                facing_minus_z().a * scale,
+                facing_minus_z().b * scale,
+                facing_minus_z().c * scale,
+            );
+            let origin = Vec3::new(0.1, 0.2, -10.0) * scale;
+            let hit = Ray::new(origin, Vec3::new(0.0, 0.0, 1.0));
+            let t = tri
+                .intersect(&hit, 0.0, f32::INFINITY)
+                .unwrap_or_else(|| panic!("scale 1e{e}: the ray through the inside misses"))
+                .t;
+            assert!(
+                (t / (10.0 * scale) - 1.0).abs() < 1e-6,
+                "scale 1e{e}: t {t:e}, expected {:e}",
+                10.0 * scale
+            );
+            // Aimed past the corner at (1, -1): a miss at every scale.
+            let past = Ray::new(
+                origin,
+                (Vec3::new(1.05, -1.0, 0.0) * scale - origin).normalize(),
+            );
+            assert!(
+                tri.intersect(&past, 0.0, f32::INFINITY)
+                    .is_none(),
+                "scale 1e{e}: a ray past the corner hits"
+            );
+        }
     }
 
     #[test]
