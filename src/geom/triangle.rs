@@ -562,8 +562,7 @@ mod tests {
                 (Vec3::new(1.05, -1.0, 0.0) * scale - origin).normalize(),
             );
             assert!(
-                tri.intersect(&past, 0.0, f32::INFINITY)
-                    .is_none(),
+                tri.intersect(&past, 0.0, f32::INFINITY).is_none(),
                 "scale 1e{e}: a ray past the corner hits"
             );
         }
