@@ -198,6 +198,13 @@ impl Instance {
         self.bounds
     }
 
+    /// `p` of the rendering space in the prototype's object space (f32, rounded; for
+    /// estimates such as whether a light is inside the placed mesh).
+    #[must_use]
+    pub fn to_object_point(&self, p: Vec3) -> Vec3 {
+        self.to_object.point(p)
+    }
+
     /// The placed triangle `k` (of the prototype's order), its corners mapped in f64 and
     /// rounded once: what the mesh would be if it were copied into world space.
     #[must_use]

@@ -1055,6 +1055,15 @@ fn light_inside(light: &Light, shape: &Shape) -> bool {
                 && m.is_closed()
                 && points.iter().all(|&p| m.contains_point(p))
         }
+        // A placement of a shared mesh: the points taken into its object space.
+        Shape::Instance(i) => {
+            let mesh = &i.prototype.mesh;
+            points.iter().all(|&p| i.bounds().contains(p))
+                && mesh.is_closed()
+                && points
+                    .iter()
+                    .all(|&p| mesh.contains_point(i.to_object_point(p)))
+        }
         _ => false,
     }
 }
