@@ -1271,6 +1271,42 @@ fn every_scale_renders_the_scale_1_picture() {
     }
 }
 
+/// The bunny on a floor triangle under a point light (shadows, Phong), every length scaled
+/// by `10^e` with its camera: below about 1e-23 the watertight test's edge functions
+/// underflow f32 and are taken again in f64 (README, "Any scale"), so the picture is the
+/// one at scale 1, byte for byte, down to 1e-33.
+#[test]
+fn tiny_meshes_render_the_scale_1_picture() {
+    let scene = |e: i32| {
+        format!(
+            r#"Scene(
+    camera: (position: (0, 4e{e}, -10e{e}), look_at: (0, 2e{e}, 0), up: (0, 1, 0), distance: 3e{e}, width: 4e{e}, height: 3e{e}),
+    image: (width: 64, height: 48),
+    lights: [Point(position: (-10e{e}, 10e{e}, -10e{e}), color: (1, 1, 1))],
+    shaders: {{ "g": Phong(inner: SingleColor((0, 1, 0)), ambient: (0.05, 0.05, 0.05), diffuse: 1.0, specular: 0.5, shininess: 50) }},
+    objects: [
+        Mesh(file: "models/bunny.obj", scale: 25e{e}, offset: (0, 0, 0), shader: "g"),
+        Triangle(a: (-30e{e}, 0, -30e{e}), b: (30e{e}, 0, -30e{e}), c: (0, 0, 30e{e}), shader: "g"),
+    ],
+)"#
+        )
+    };
+    let reference = render_text("tiny 1e0", &scene(0), SplitMethod::Sah).expect("scale 1 renders");
+    let lit = (0..reference.height)
+        .flat_map(|y| (0..reference.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| reference.get(x, y)[1] > 40)
+        .count();
+    assert!(
+        lit > 500,
+        "the bunny and floor are missing at scale 1 ({lit} lit pixels)"
+    );
+    for e in [-25, -30, -33] {
+        let img = render_text(&format!("tiny 1e{e}"), &scene(e), SplitMethod::Sah)
+            .unwrap_or_else(|why| panic!("1e{e}: {why}"));
+        assert!(img == reference, "scale 1e{e} renders another picture");
+    }
+}
+
 /// The sweep scene moved 1e4 .. 1e7 from the origin (each power of ten and 2.5 and 5 times
 /// it, film small): each renders the picture it gives at the origin.
 #[test]
