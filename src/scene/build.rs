@@ -726,29 +726,9 @@ impl Builder<'_> {
         match imported {
             Ok(import) => {
                 let file_name = file.as_option().cloned().unwrap_or_default();
-                let counts = MeshCounts::of(&import);
-                self.mesh_warnings(
-                    scale,
-                    &file_name,
-                    &MeshCounts {
-                        empty: false,
-                        ..counts
-                    },
-                    path,
-                );
+                self.mesh_warnings(scale, &file_name, &MeshCounts::of(&import), path);
+                // An empty mesh is never closed: the empty-mesh warning above is its only one.
                 self.warn_faces_inward(&import, settings, scale, path);
-                if import.mesh.is_empty() && import.skipped_degenerate == 0 {
-                    self.findings.push(
-                        warning_at(
-                            Warning::EmptyMesh,
-                            path.field("file"),
-                            format!(
-                                "mesh has no triangles: `{file_name}` has no faces (`f` lines)"
-                            ),
-                        )
-                        .with_label("no triangles in this file"),
-                    );
-                }
                 (
                     Some(Object {
                         shape: Shape::Mesh(import.mesh),
