@@ -87,19 +87,31 @@ fn srgb_steps() -> &'static [f32; 256] {
     })
 }
 
-/// Cells of the first guess of [`srgb_encode`]: narrower (1.2e-4) than the smallest gap
-/// between two thresholds (3e-4), so a cell holds at most one threshold and a guess is
-/// at most one step below the answer (a test checks every cell).
-const SRGB_CELLS: usize = 8192;
+/// Cells of the first guess of [`srgb_encode`] are runs of floats that share their bits
+/// above the lowest [`SRGB_CELL_SHIFT`]: the cell of a `c` in [0, 1] is `c.to_bits() >>
+/// SRGB_CELL_SHIFT`, a shift instead of a float-to-integer conversion. A cell spans 2^16
+/// floats: in [0.5, 1) 2.4e-4 wide, against gaps of 6e-3 and more between two thresholds
+/// there; each binade below halves the cells while the gaps shrink more slowly (to 3e-4
+/// at the least, in the curve's linear part), so a cell holds at most one threshold and a guess is at most
+/// one step below the answer (a test checks every cell).
+const SRGB_CELL_SHIFT: u32 = 16;
 
-/// The lowest 8-bit value in each cell `[k, k + 1) / SRGB_CELLS` of [0, 1].
-fn srgb_guesses() -> &'static [u8; SRGB_CELLS + 1] {
-    static TABLE: std::sync::OnceLock<[u8; SRGB_CELLS + 1]> = std::sync::OnceLock::new();
+/// The number of cells: the cell of 1.0 is the last.
+const SRGB_CELLS: usize = (1.0f32.to_bits() >> SRGB_CELL_SHIFT) as usize + 1;
+
+/// The lowest float of cell `k`.
+fn srgb_cell_start(k: usize) -> f32 {
+    f32::from_bits((k as u32) << SRGB_CELL_SHIFT)
+}
+
+/// The lowest 8-bit value in each cell of [0, 1] (see [`SRGB_CELL_SHIFT`]).
+fn srgb_guesses() -> &'static [u8; SRGB_CELLS] {
+    static TABLE: std::sync::OnceLock<[u8; SRGB_CELLS]> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
         let t = srgb_thresholds();
-        let mut g = [0u8; SRGB_CELLS + 1];
+        let mut g = [0u8; SRGB_CELLS];
         for (k, slot) in g.iter_mut().enumerate() {
-            let c = k as f32 / SRGB_CELLS as f32;
+            let c = srgb_cell_start(k);
             *slot = t.partition_point(|&x| x <= c) as u8;
         }
         g
@@ -118,7 +130,7 @@ fn srgb_encode(c: f32) -> u8 {
 pub struct Encoder {
     transfer: Transfer,
     steps: &'static [f32; 256],
-    guesses: &'static [u8; SRGB_CELLS + 1],
+    guesses: &'static [u8; SRGB_CELLS],
 }
 
 impl Encoder {
@@ -142,8 +154,9 @@ impl Encoder {
         match self.transfer {
             Transfer::Linear => (c * 255.0).floor() as u8,
             Transfer::Srgb => {
-                // `c * 8192` is exact (a power of two), so the cell is the right one.
-                let v = self.guesses[((c * SRGB_CELLS as f32) as usize).min(SRGB_CELLS)];
+                // `c` is in [0, 1] or is -0.0, whose sign bit is cleared: its cell is 0.
+                let cell = ((c.to_bits() & 0x7fff_ffff) >> SRGB_CELL_SHIFT) as usize;
+                let v = self.guesses[cell.min(SRGB_CELLS - 1)];
                 v + u8::from(c >= self.steps[usize::from(v)])
             }
         }
@@ -275,14 +288,36 @@ mod tests {
     fn every_srgb_guess_cell_holds_at_most_one_threshold() {
         let t = srgb_thresholds();
         for k in 0..SRGB_CELLS {
-            let (lo, hi) = (
-                k as f32 / SRGB_CELLS as f32,
-                (k + 1) as f32 / SRGB_CELLS as f32,
-            );
+            // The floats of cell k are those from its start up to the next cell's start.
+            let (lo, hi) = (srgb_cell_start(k), srgb_cell_start(k + 1));
             let inside = t.iter().filter(|&&x| lo < x && x < hi).count();
             assert!(inside <= 1, "cell {k} holds {inside} thresholds");
         }
-        assert!(t.windows(2).all(|w| w[1] - w[0] > 1.0 / SRGB_CELLS as f32));
+        assert_eq!(
+            srgb_cell_start(SRGB_CELLS - 1),
+            1.0,
+            "1.0 starts the last cell"
+        );
+    }
+
+    #[test]
+    fn srgb_table_is_exact_at_every_cell_edge_and_for_signed_zero() {
+        let enc = Encoder::new(Transfer::Srgb);
+        for k in 0..SRGB_CELLS {
+            let lo = srgb_cell_start(k);
+            for c in [lo, f32::from_bits(lo.to_bits().saturating_sub(1)), {
+                f32::from_bits(lo.to_bits() + (1 << (SRGB_CELL_SHIFT - 1)))
+            }] {
+                if (0.0..=1.0).contains(&c) {
+                    assert_eq!(enc.encode(c), srgb_exact(c), "c = {c:e}");
+                }
+            }
+        }
+        assert_eq!(enc.encode(-0.0), 0);
+        assert_eq!(enc.encode(f32::MIN_POSITIVE / 2.0), 0);
+        assert_eq!(enc.encode(f32::NAN), 0);
+        assert_eq!(enc.encode(2.0), 255);
+        assert_eq!(enc.encode(-1.0), 0);
     }
 
     #[test]

@@ -133,10 +133,16 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
                 self.trace(&ray, counts, scratch).to_vec()
             });
         }
+        // The samples in the order of `Sampler::points` (rows outer), as plain loops: the
+        // iterator's `flat_map` cost more per pixel than the camera ray.
+        let n = self.sampler.per_axis();
         let mut sum = Vec3::ZERO;
-        for (x, y) in self.sampler.points(px, py) {
-            let ray = self.scene.camera.ray(x, y);
-            sum += self.trace(&ray, counts, scratch).to_vec();
+        for j in 0..n {
+            for i in 0..n {
+                let (x, y) = self.sampler.point(px, py, i, j);
+                let ray = self.scene.camera.ray(x, y);
+                sum += self.trace(&ray, counts, scratch).to_vec();
+            }
         }
         sum / self.sampler.per_pixel() as f32
     }

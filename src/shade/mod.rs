@@ -214,72 +214,91 @@ impl ShaderTable {
         lights: &[Light],
         visibility: &mut V,
     ) -> Color {
-        match *self.get(id) {
-            Shader::SingleColor(s) => s.color,
-            Shader::Checkerboard(c) => {
-                self.shade(c.pick(hit.uv), hit, view_dir, lights, visibility)
-            }
-            Shader::Phong(p) => {
-                let inner = self.shade(p.inner, hit, view_dir, lights, visibility);
-                let n = p.lighting_normal(hit, view_dir);
-                let mut diffuse = Color::BLACK;
-                let mut specular = Color::BLACK;
-                for (index, light) in lights.iter().enumerate() {
-                    let Light::Point(point) = light else {
-                        if V::AREA_LIGHTS {
-                            let (d, s) = area::area_light_terms(
-                                &p, inner, light, index, hit, n, view_dir, visibility,
-                            );
-                            diffuse = diffuse + d;
-                            specular = specular + s;
-                        }
-                        continue;
+        // A checkerboard hands the hit on to one of its shaders: followed by this loop,
+        // not by a call per square (the benchmark floors are checkerboards of Phongs).
+        let mut id = id;
+        loop {
+            match self.get(id) {
+                Shader::SingleColor(s) => return s.color,
+                Shader::Checkerboard(c) => id = c.pick(hit.uv),
+                Shader::Phong(p) => return self.phong(p, hit, view_dir, lights, visibility),
+                Shader::Mirror(m) => {
+                    let inner = self.shade(m.inner, hit, view_dir, lights, visibility);
+                    let dir = mirror::reflect(view_dir, hit.normal);
+                    let reflected = visibility.spawn(hit, dir, Spawn::Reflection);
+                    return m.mix(inner, reflected);
+                }
+                Shader::Dielectric(g) => {
+                    let s = g.scatter(view_dir, hit.normal);
+                    let f = s.reflectance;
+                    let reflected = if f > 0.0 {
+                        let dir = mirror::reflect(view_dir, hit.normal);
+                        visibility.spawn(hit, dir, Spawn::Reflection)
+                    } else {
+                        Color::BLACK
                     };
-                    let to_light = point.position - hit.point;
-                    let l = crate::geom::robust::unit_or_zero(to_light);
-                    if n.dot(l) <= 0.0 {
-                        continue;
-                    }
-                    // Shadow rays leave from the geometric surface's side the light is on
-                    // (on a flat surface, that is `n`).
-                    let side = hit.shadow_side(n, l);
-                    if !visibility.is_visible(hit, side, point.position) {
-                        continue;
-                    }
-                    let (d, s) = p.light_term(inner, point.color, n, l, view_dir);
+                    let transmitted = match s.refracted {
+                        Some(dir) => visibility.spawn(
+                            hit,
+                            dir,
+                            Spawn::Refraction {
+                                entering: s.entering,
+                            },
+                        ),
+                        None => Color::BLACK,
+                    };
+                    return g.mix(f, reflected, transmitted);
+                }
+            }
+        }
+    }
+
+    /// Phong shader `p` at `hit`: its ambient colour plus the terms of the lights in front
+    /// of the surface that reach it.
+    #[inline(always)]
+    fn phong<S: Shading, V: LightVisibility<S>>(
+        &self,
+        p: &Phong,
+        hit: &SurfaceHit<S>,
+        view_dir: Vec3,
+        lights: &[Light],
+        visibility: &mut V,
+    ) -> Color {
+        // A single colour inside (the usual Phong) is read here, not shaded by a call.
+        let inner = match self.get(p.inner) {
+            Shader::SingleColor(s) => s.color,
+            _ => self.shade(p.inner, hit, view_dir, lights, visibility),
+        };
+        let n = p.lighting_normal(hit, view_dir);
+        let mut diffuse = Color::BLACK;
+        let mut specular = Color::BLACK;
+        for (index, light) in lights.iter().enumerate() {
+            let Light::Point(point) = light else {
+                if V::AREA_LIGHTS {
+                    let (d, s) = area::area_light_terms(
+                        p, inner, light, index, hit, n, view_dir, visibility,
+                    );
                     diffuse = diffuse + d;
                     specular = specular + s;
                 }
-                p.ambient + diffuse + specular
+                continue;
+            };
+            let to_light = point.position - hit.point;
+            let l = crate::geom::robust::unit_or_zero(to_light);
+            if n.dot(l) <= 0.0 {
+                continue;
             }
-            Shader::Mirror(m) => {
-                let inner = self.shade(m.inner, hit, view_dir, lights, visibility);
-                let dir = mirror::reflect(view_dir, hit.normal);
-                let reflected = visibility.spawn(hit, dir, Spawn::Reflection);
-                m.mix(inner, reflected)
+            // Shadow rays leave from the geometric surface's side the light is on (on a
+            // flat surface, that is `n`).
+            let side = hit.shadow_side(n, l);
+            if !visibility.is_visible(hit, side, point.position) {
+                continue;
             }
-            Shader::Dielectric(g) => {
-                let s = g.scatter(view_dir, hit.normal);
-                let f = s.reflectance;
-                let reflected = if f > 0.0 {
-                    let dir = mirror::reflect(view_dir, hit.normal);
-                    visibility.spawn(hit, dir, Spawn::Reflection)
-                } else {
-                    Color::BLACK
-                };
-                let transmitted = match s.refracted {
-                    Some(dir) => visibility.spawn(
-                        hit,
-                        dir,
-                        Spawn::Refraction {
-                            entering: s.entering,
-                        },
-                    ),
-                    None => Color::BLACK,
-                };
-                g.mix(f, reflected, transmitted)
-            }
+            let (d, s) = p.light_term(inner, point.color, n, l, view_dir);
+            diffuse = diffuse + d;
+            specular = specular + s;
         }
+        p.ambient + diffuse + specular
     }
 }
 

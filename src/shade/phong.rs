@@ -103,6 +103,12 @@ impl Phong {
         }
         let r = view_dir.reflect(n);
         let r_dot_l = r.dot(l).max(0.0);
+        if r_dot_l == 0.0 && self.shininess > 0.0 {
+            // `0^n` is zero for n > 0 (+0, or -0 at an odd integer n from -0, which adds
+            // as +0 does): the term is black, so its `powf` is skipped (the light is
+            // behind the mirror direction at about half the lit points).
+            return (diffuse, Color::BLACK);
+        }
         let specular = light
             .scale(self.specular)
             .scale(r_dot_l.powf(self.shininess));
@@ -256,6 +262,51 @@ mod tests {
             })
             .is_ok()
         );
+    }
+
+    #[test]
+    fn a_light_behind_the_mirror_direction_adds_exactly_nothing() {
+        // The term the skipped `powf` would have given, computed in full.
+        let full = |p: &Phong, light: Color, r_dot_l: f32| {
+            light
+                .scale(p.specular)
+                .scale(r_dot_l.max(0.0).powf(p.shininess))
+        };
+        let (n, view) = (Vec3::Y, Vec3::new(0.6, -0.8, 0.0));
+        for shininess in [1e-6, 0.5, 1.0, 3.0, 30.0, 1e6] {
+            let p = Phong {
+                inner: ShaderId(0),
+                ambient: Color::BLACK,
+                diffuse: 0.7,
+                specular: 0.9,
+                shininess,
+                two_sided: false,
+            };
+            let light = Color::new(1.0, 0.5, 0.25);
+            // R = (0.6, 0.8, 0): lights at R.L < 0 and at R.L = 0, exactly.
+            let lights = [
+                Vec3::new(-1.0, 0.0, 0.0),
+                Vec3::new(-0.6, -0.8, 0.0),
+                Vec3::new(0.8, -0.6, 0.0),
+                Vec3::Z,
+            ];
+            for l in lights {
+                let (d, s) = p.light_term(Color::WHITE, light, n, l, view);
+                let r_dot_l = view.reflect(n).dot(l);
+                assert!(r_dot_l <= 0.0, "{r_dot_l}");
+                assert_eq!(s, Color::BLACK, "n = {shininess}, l = {l}");
+                assert_eq!(full(&p, light, r_dot_l), Color::BLACK);
+                // The sum the shader forms is the same bits with either term.
+                let sum = |s: Color| Color::BLACK + (p.ambient + d + s);
+                assert_eq!(
+                    sum(s).to_vec().to_array().map(f32::to_bits),
+                    sum(full(&p, light, r_dot_l))
+                        .to_vec()
+                        .to_array()
+                        .map(f32::to_bits)
+                );
+            }
+        }
     }
 
     #[test]
