@@ -115,10 +115,7 @@ impl Sampler {
     #[must_use]
     pub fn point(&self, px: u32, py: u32, i: u32, j: u32) -> (f32, f32) {
         let (fx, fy) = (px as f32, py as f32);
-        let (ox, oy) = if matches!(
-            self.pattern,
-            SamplePattern::Jittered | SamplePattern::JitteredCorner
-        ) {
+        let (ox, oy) = if self.is_jittered() {
             let n = self.per_axis;
             let s = n as f32;
             let shift = if self.pattern == SamplePattern::JitteredCorner {
@@ -131,8 +128,30 @@ impl Sampler {
                 (j as f32 + jitter(px, py, n, i, j, 1)) / s - shift,
             )
         } else {
-            (self.offsets[i as usize], self.offsets[j as usize])
+            return self.fixed_point(px, py, i, j);
         };
+        ((fx + ox) / self.width, (fy + oy) / self.height)
+    }
+
+    /// Whether sample places depend on the pixel (a jittered pattern).
+    #[inline]
+    #[must_use]
+    pub fn is_jittered(&self) -> bool {
+        matches!(
+            self.pattern,
+            SamplePattern::Jittered | SamplePattern::JitteredCorner
+        )
+    }
+
+    /// [`Self::point`] for a pattern that is not jittered: the fixed offsets alone, so
+    /// a caller that checked [`Self::is_jittered`] once per image pays nothing per sample
+    /// for the jitter.
+    #[inline]
+    #[must_use]
+    pub fn fixed_point(&self, px: u32, py: u32, i: u32, j: u32) -> (f32, f32) {
+        debug_assert!(!self.is_jittered());
+        let (fx, fy) = (px as f32, py as f32);
+        let (ox, oy) = (self.offsets[i as usize], self.offsets[j as usize]);
         ((fx + ox) / self.width, (fy + oy) / self.height)
     }
 
@@ -214,6 +233,26 @@ mod tests {
         let n = 10_000u32;
         let mean: f32 = (0..n).map(|p| jitter(p, 7, 4, 1, 2, 0)).sum::<f32>() / n as f32;
         assert!((mean - 0.5).abs() < 0.02, "{mean}");
+    }
+
+    #[test]
+    fn fixed_points_are_the_points_of_patterns_without_jitter() {
+        for pattern in [SamplePattern::Spec, SamplePattern::Centered] {
+            for n in [1, 2, 3, 5] {
+                let s = Sampler::new(37, 11, n, pattern);
+                assert!(!s.is_jittered());
+                for (px, py) in [(0, 0), (36, 10), (37, 11), (5, 7)] {
+                    let fixed: Vec<_> = (0..n)
+                        .flat_map(|j| (0..n).map(move |i| (i, j)))
+                        .map(|(i, j)| s.fixed_point(px, py, i, j))
+                        .collect();
+                    assert_eq!(fixed, s.points(px, py).collect::<Vec<_>>());
+                }
+            }
+        }
+        for pattern in [SamplePattern::Jittered, SamplePattern::JitteredCorner] {
+            assert!(Sampler::new(4, 4, 2, pattern).is_jittered());
+        }
     }
 
     #[test]
