@@ -83,7 +83,10 @@ impl Phong {
     /// The contribution of one light that reaches the point: `(c_light * c_inner) * kd *
     /// max(0, N.L) + c_light * ks * max(0, R.L)^n`, with `R = reflect(D, N)` and `D` the
     /// viewing ray's direction. Each colour operation clamps, as the original's did.
-    #[inline]
+    ///
+    /// Always inlined: once per lit shading point, it was left out of line by the shader
+    /// around it, and its colours went through memory both ways.
+    #[inline(always)]
     #[must_use]
     pub fn light_term(
         &self,
