@@ -2,7 +2,7 @@
 
 use super::ray::RayQuery;
 use super::robust::gamma;
-use glam::{BVec3A, Vec3, Vec3A};
+use glam::Vec3;
 
 /// The minimal axis-aligned box of something: its minimum and maximum point.
 ///
@@ -140,29 +140,6 @@ impl Aabb {
         }
         (t0 <= t1).then_some((t0, t1))
     }
-    /// Whether the ray enters the box within `[t_min, t_max]`: exactly
-    /// `self.intersect(q, t_min, t_max).is_some()`, the three slabs side by side in one
-    /// SIMD register. Each lane computes the same IEEE operations in the same order as
-    /// [`Self::intersect`]; a NaN slab distance is replaced by `-inf` (near) or `+inf`
-    /// (far), which leaves the interval alone as `f32::max`/`min` there do; the greatest
-    /// and least of the lanes are order-free. The bounds test at a tree's root, which every
-    /// ray that meets the scene's boxes pays once per tree.
-    #[inline]
-    #[must_use]
-    pub fn is_entered(&self, q: &RayQuery, t_min: f32, t_max: f32) -> bool {
-        let [nx, ny, nz] = q.dir_is_neg;
-        let neg = BVec3A::new(nx, ny, nz);
-        let (min, max) = (Vec3A::from(self.min), Vec3A::from(self.max));
-        let (lo, hi) = (Vec3A::select(neg, max, min), Vec3A::select(neg, min, max));
-        let o = Vec3A::from(q.ray.origin);
-        let inv = Vec3A::from(q.inv_dir);
-        let near = (lo - o) * inv * (1.0 - 2.0 * gamma(3));
-        let far = (hi - o) * inv * (1.0 + 2.0 * gamma(3));
-        let near = Vec3A::select(near.is_nan_mask(), Vec3A::NEG_INFINITY, near);
-        let far = Vec3A::select(far.is_nan_mask(), Vec3A::INFINITY, far);
-        t_min.max(near.max_element()) <= t_max.min(far.min_element())
-    }
-
     /// The plain slab test (Williams et al.), kept to measure what [`Self::intersect`]
     /// buys: the interval starts from the x slab, so a `0 * inf = NaN` there poisons it
     /// and the box is missed, and the far distance is not rounded up.
@@ -252,57 +229,6 @@ mod tests {
         assert!(unit_box().intersect_naive(&q, 0.0, f32::INFINITY).is_some());
         let q = RayQuery::new(Ray::new(Vec3::new(1.5, 0.5, -1.0), Vec3::Z));
         assert!(unit_box().intersect_naive(&q, 0.0, f32::INFINITY).is_none());
-    }
-
-    /// Rays of every kind against boxes of every kind: from random points, along the
-    /// axes (zero components of both signs), from the boxes' faces and corners, at
-    /// infinite and empty boxes, with ranges that start, end or lie inside the box.
-    #[test]
-    fn is_entered_is_exactly_intersect_is_some() {
-        let mut rng = crate::rng::Rng::seeded(0x5eed_0b0c_5eed_0b0c);
-        let mut r = |lo: f32, hi: f32| lo + (hi - lo) * rng.f32();
-        let mut boxes = vec![unit_box(), Aabb::INFINITE, Aabb::EMPTY];
-        let mut origins = vec![Vec3::ZERO, Vec3::ONE, Vec3::new(0.0, 0.5, -1.0)];
-        let mut dirs = vec![Vec3::X, Vec3::NEG_Y, Vec3::new(-0.0, 0.0, 1.0)];
-        for _ in 0..60 {
-            let a = Vec3::new(r(-3.0, 3.0), r(-3.0, 3.0), r(-3.0, 3.0));
-            let b = a + Vec3::new(r(0.0, 2.0), r(0.0, 2.0), r(0.0, 2.0));
-            boxes.push(Aabb::new(a, b));
-            origins.push(Vec3::new(r(-5.0, 5.0), r(-5.0, 5.0), r(-5.0, 5.0)));
-            // Faces and corners of the box just made.
-            origins.push(Vec3::new(a.x, r(a.y, b.y), r(a.z, b.z)));
-            origins.push(b);
-            let d = Vec3::new(r(-1.0, 1.0), r(-1.0, 1.0), r(-1.0, 1.0));
-            dirs.push(d.normalize());
-            // Directions with one or two zero components, of either sign.
-            dirs.push(Vec3::new(0.0, d.y, d.z).normalize());
-            dirs.push(Vec3::new(-0.0, 0.0, d.z.signum()));
-        }
-        let ranges = [
-            (0.0, f32::INFINITY),
-            (f32::MIN_POSITIVE, f32::INFINITY),
-            (1e-5, 2.5),
-            (1.0, 1.0),
-            (3.0, 1.0),
-        ];
-        let mut entered = 0;
-        for b in &boxes {
-            for &o in &origins {
-                for &d in &dirs {
-                    let q = RayQuery::new(Ray::new(o, d));
-                    for (t_min, t_max) in ranges {
-                        let expect = b.intersect(&q, t_min, t_max).is_some();
-                        assert_eq!(
-                            b.is_entered(&q, t_min, t_max),
-                            expect,
-                            "box {b:?}, ray {o} {d}, range [{t_min}, {t_max}]"
-                        );
-                        entered += usize::from(expect);
-                    }
-                }
-            }
-        }
-        assert!(entered > 10_000, "the cases must hit too ({entered})");
     }
 
     #[test]

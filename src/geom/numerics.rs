@@ -186,7 +186,7 @@ pub trait Kernel: Copy + Default + Send + Sync + 'static {
     #[inline(always)]
     fn aabb(b: &Aabb, q: &RayQuery, t_min: f32, t_max: f32) -> bool {
         if Self::NUMERICS.safe_boxes {
-            b.is_entered(q, t_min, t_max)
+            b.intersect(q, t_min, t_max).is_some()
         } else {
             b.intersect_naive(q, t_min, t_max).is_some()
         }
