@@ -51,7 +51,10 @@ impl Shape {
     /// The surface record of a hit on this shape (the UV only if `needs_uv`): the hit
     /// point with its error bound, the normal and the UV the shaders read, and with
     /// [`Smooth`] a mesh's shading normal and shadow lift from its corner normals.
-    #[inline]
+    ///
+    /// Always inlined into the tracer's one call per hit: out of line, the record went
+    /// back through memory to the shaders.
+    #[inline(always)]
     #[must_use]
     pub fn surface<S: Shading>(
         &self,
