@@ -14,6 +14,9 @@ pub struct Plane {
     normal: Vec3,
     distance: f32,
     support: Vec3,
+    /// The UV axes `uu`, `vv` of [`Plane::uv`], which depend on the normal alone: made
+    /// once with the plane, not at every hit.
+    uv_axes: [Vec3; 2],
 }
 
 impl Plane {
@@ -28,6 +31,7 @@ impl Plane {
             normal,
             distance: normal.dot(point),
             support: point,
+            uv_axes: uv_axes(normal),
         }
     }
 
@@ -98,12 +102,7 @@ impl Plane {
     #[inline]
     #[must_use]
     pub fn uv(&self, p: Vec3) -> Vec2 {
-        let n = self.normal;
-        let mut uu = n.cross(Vec3::X);
-        if uu.length_squared() < 0.01 {
-            uu = n.cross(Vec3::Y);
-        }
-        let vv = n.cross(uu);
+        let [uu, vv] = self.uv_axes;
         let q = p - self.support;
         Vec2::new(q.dot(uu), q.dot(vv))
     }
@@ -116,6 +115,16 @@ impl Plane {
             && is_zero(self.distance - other.distance)
             && vec_approx_eq(self.support, other.support)
     }
+}
+
+/// The UV axes of a plane with unit normal `n` (contracts.md): `uu = n x X`, or `n x Y`
+/// when `|uu|^2 < 0.01` (not re-normalised), and `vv = n x uu`.
+fn uv_axes(n: Vec3) -> [Vec3; 2] {
+    let mut uu = n.cross(Vec3::X);
+    if uu.length_squared() < 0.01 {
+        uu = n.cross(Vec3::Y);
+    }
+    [uu, n.cross(uu)]
 }
 
 /// Exact equality of the canonical form: `-0.0 == 0.0`, so planes built from the same
@@ -248,6 +257,39 @@ mod tests {
         assert_eq!(uv, Vec2::new(-7.0, -3.0));
         let p = Plane::new(Vec3::Y, Vec3::new(1.0, 0.0, 1.0));
         assert_eq!(p.uv(Vec3::new(3.0, 0.0, 7.0)), Vec2::new(-6.0, -2.0));
+    }
+
+    #[test]
+    fn uv_axes_made_with_the_plane_give_the_formula_at_every_point() {
+        // contracts.md's UV computed at the hit, as the shader once did it.
+        let at_hit = |n: Vec3, support: Vec3, p: Vec3| {
+            let mut uu = n.cross(Vec3::X);
+            if uu.length_squared() < 0.01 {
+                uu = n.cross(Vec3::Y);
+            }
+            let vv = n.cross(uu);
+            let q = p - support;
+            Vec2::new(q.dot(uu), q.dot(vv))
+        };
+        let mut rng = crate::rng::Rng::seeded(7);
+        for k in 0..500 {
+            let mut r = || 2.0 * rng.f32() - 1.0;
+            // Near the X axis too, where the other axis is taken.
+            let n = if k % 3 == 0 {
+                Vec3::new(1.0, r() * 0.06, r() * 0.06)
+            } else {
+                Vec3::new(r(), r(), r())
+            };
+            let Some(n) = n.try_normalize() else { continue };
+            let support = Vec3::new(r(), r(), r()) * 10.0;
+            let plane = Plane::new(n, support);
+            let p = Vec3::new(r(), r(), r()) * 100.0;
+            let (a, b) = (plane.uv(p), at_hit(n, support, p));
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
+        }
     }
 
     #[test]
