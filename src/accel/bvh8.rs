@@ -10,7 +10,7 @@
 //! conservative), so the nearest hit is the one testing every triangle finds.
 
 use super::bvh::{Bvh, DEPTH_BOUND};
-use super::simd8::{self, BoxTest, Query8};
+use super::simd8::{self, BoxTest, PackLeaves, Query8, Sse};
 use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
 
@@ -161,6 +161,82 @@ impl Bvh8 {
         }
         self.nodes[index] = node;
         index as u32
+    }
+
+    /// Replaces each leaf child's first item by `f(first, count)`, leaf by leaf in node
+    /// order (the root's too, when the root is a leaf): for trees whose leaves lead into
+    /// packs of items rather than to the items themselves.
+    pub(super) fn map_leaves(&mut self, mut f: impl FnMut(u32, u32) -> u32) {
+        let (root, count) = self.root;
+        if count != EMPTY && count > 0 {
+            self.root.0 = f(root, u32::from(count));
+        }
+        for n in &mut self.nodes {
+            for lane in 0..8 {
+                if n.lanes & (1 << lane) != 0 && n.count[lane] > 0 {
+                    n.child[lane] = f(n.child[lane], u32::from(n.count[lane]));
+                }
+            }
+        }
+    }
+
+    /// The same tree, tested without AVX2 (the portable path), for tests.
+    #[cfg(test)]
+    #[must_use]
+    pub(super) fn portable(&self) -> Self {
+        Self {
+            avx2: false,
+            ..self.clone()
+        }
+    }
+
+    /// The nearest-first walk of [`Self::intersect`] over packed leaves: `leaves.nearest`
+    /// at each leaf, with the pack test of the instruction set the walk runs in.
+    #[inline]
+    pub(super) fn intersect_packs<K: Kernel, L: PackLeaves>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        mut t_max: f32,
+        leaves: &mut L,
+    ) -> f32 {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return t_max;
+        }
+        if root_count > 0 {
+            if K::aabb(&self.bounds, q, t_min, t_max)
+                && let Some(t) = leaves.nearest::<Sse>(root, u32::from(root_count), t_max)
+            {
+                t_max = t;
+            }
+            return t_max;
+        }
+        let q8 = Query8::new::<K>(q);
+        simd8::intersect_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
+    }
+
+    /// The any-hit walk of [`Self::any_hit`] over packed leaves (`leaves.any`).
+    #[inline]
+    pub(super) fn any_hit_packs<K: Kernel, L: PackLeaves>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+        leaves: &mut L,
+    ) -> bool {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return false;
+        }
+        if root_count > 0 {
+            return K::aabb(&self.bounds, q, t_min, t_max)
+                && leaves.any::<Sse>(root, u32::from(root_count));
+        }
+        let q8 = Query8::new::<K>(q);
+        simd8::any_hit_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
     }
 
     /// The number of wide nodes.

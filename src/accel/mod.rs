@@ -13,10 +13,12 @@ pub(crate) mod bvh4;
 pub(crate) mod bvh8;
 pub mod instance;
 mod memory;
+mod mesh_tree;
 mod sah;
 mod simd8;
 mod spec;
 mod sphere_tree;
+mod tri_pack;
 
 pub use bvh::{Bvh, BvhStats, SplitMethod};
 pub use bvh4::Bvh4;
@@ -87,7 +89,7 @@ pub struct Accel {
     spheres: sphere_tree::SphereTree,
     triangles: Layer<Triangle>,
     meshes: Layer<u32>,
-    mesh_bvhs: Vec<Option<Bvh8>>,
+    mesh_bvhs: Vec<Option<mesh_tree::MeshBvh>>,
     instances: instance::InstanceLayer,
     stats: AccelStats,
 }
@@ -117,6 +119,9 @@ pub struct AccelStats {
     pub wide_nodes: usize,
     /// Eight-wide nodes traced: the meshes' trees ([`bvh8`]) and the spheres' nearest-hit tree.
     pub eight_wide_nodes: usize,
+    /// Packs of four triangles the meshes' leaves lead into ([`tri_pack`]).
+    #[serde(skip)]
+    pub triangle_packs: usize,
     /// Instances and the distinct meshes behind them (README, "Instances").
     pub instances: instance::InstanceStats,
 }
@@ -159,6 +164,8 @@ impl Accel {
                     );
                     stats.meshes.push((i, s));
                     stats.eight_wide_nodes += wide.len();
+                    let wide = mesh_tree::MeshBvh::new(wide, &mesh.triangles);
+                    stats.triangle_packs += wide.pack_count();
                     mesh_bvhs[i] = Some(wide);
                     meshes.push((index, index));
                 }
@@ -319,19 +326,13 @@ impl Accel {
             return None;
         };
         let bvh = self.mesh_bvhs[object as usize].as_ref()?;
-        let mut found = None;
-        bvh.intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
-            let (k, h) =
-                nearest_triangle::<K>(&mesh.triangles, first, count, tri_ray.get(), t_min, t_max)?;
-            found = Some(Intersection {
-                t: h.t,
-                object,
-                triangle: k,
-                bary: h.bary,
-            });
-            Some(h.t)
-        });
-        found
+        let (k, h) = bvh.intersect::<K>(&mesh.triangles, q, tri_ray, stack, t_min, t_max)?;
+        Some(Intersection {
+            t: h.t,
+            object,
+            triangle: k,
+            bary: h.bary,
+        })
     }
 
     /// Whether anything is hit in `[t_min, t_max]` (shadow rays): stops at the first
@@ -397,16 +398,7 @@ impl Accel {
                         ) else {
                             return false;
                         };
-                        bvh.any_hit::<K>(&q, mesh8, t_min, t_max, |first, count| {
-                            any_triangle::<K>(
-                                &m.triangles,
-                                first,
-                                count,
-                                tri_ray.get(),
-                                t_min,
-                                t_max,
-                            )
-                        })
+                        bvh.any_hit::<K>(&m.triangles, &q, &mut tri_ray, mesh8, t_min, t_max)
                     })
             })
     }

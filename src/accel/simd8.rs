@@ -1,5 +1,6 @@
-//! The box test of an eight-wide node ([`super::bvh8`]), in AVX2 where the processor has
-//! it and in SSE (pairs of four-lane operations) where it does not, and the choice between
+//! The box test of an eight-wide node ([`super::bvh8`]) and the pack test of four
+//! triangles ([`super::tri_pack`]), in AVX2 where the processor has it and in SSE (pairs
+//! of four-lane operations) or portable lanes where it does not, and the choice between
 //! them, made at run time.
 //!
 //! # Why this module may use `unsafe`
@@ -8,16 +9,21 @@
 //! (`#[target_feature(enable = "avx2")]`), and Rust makes the call into such a function
 //! `unsafe`: the caller must know the processor has the feature. Here that is known,
 //! because the call is made only when [`has_avx2`] said so (the flag a tree records when
-//! it is built). The other `unsafe` blocks are the unaligned loads and stores of eight
-//! `f32` from and to `[f32; 8]` arrays, which are always in bounds. Nothing else here is
-//! `unsafe`.
+//! it is built). The other `unsafe` blocks are loads and stores that are always in
+//! bounds: eight `f32` of a node's bounds row (aligned: rows are 32 bytes in a node
+//! aligned to 32, and the row indices a ray chooses are below 6), of a `[f32; 8]`, four of
+//! a pack's `[f32; 4]` row. Nothing else here is `unsafe`.
 //!
-//! Both tests compute the same IEEE operations in the same order (subtract, multiply,
+//! Both box tests compute the same IEEE operations in the same order (subtract, multiply,
 //! NaN replacement, `max`/`min` with the same operand order, an ordered `<=`), so they give
 //! the same lanes and distances bit for bit: the image does not depend on the machine.
+//! Both pack tests repeat the scalar watertight test's first step lane by lane (f32
+//! shear, f64 edge products, one rounding to f32; no fused multiply-add), and a lane they
+//! keep is decided by the scalar test itself.
 #![allow(unsafe_code)]
 
 use super::bvh8::{Bvh8, Node8, Stack};
+use super::tri_pack::{self, PackRay, TriPack};
 use crate::geom::RayQuery;
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::gamma;
@@ -32,9 +38,12 @@ pub struct Query8 {
     inv_near: [f32; 3],
     /// For far distances (rounded up for safe boxes).
     inv_far: [f32; 3],
-    /// Per axis, all bits set in every lane when the direction is negative (the near
-    /// plane is then the box's maximum): the blend mask that picks near and far planes.
-    neg: [[f32; 8]; 3],
+    /// Per axis, the row of [`Node8::bounds`] that holds the near planes (the minimum,
+    /// `axis`, for a direction component that is not negative; the maximum, `3 + axis`,
+    /// otherwise) and the row of the far planes: always below 6. Choosing the rows once
+    /// per ray picks the same planes a per-lane blend on the sign would.
+    near: [usize; 3],
+    far: [usize; 3],
     /// Replace NaN slab distances (a ray inside a slab plane, `0 * inf`): safe boxes and a
     /// direction component with an infinite reciprocal.
     fix_nan: bool,
@@ -53,16 +62,20 @@ impl Query8 {
         } else {
             (i, i)
         };
-        let mask = |axis: usize| [f32::from_bits(if q.dir_is_neg[axis] { u32::MAX } else { 0 }); 8];
+        let row = |axis: usize, neg: bool| if neg { 3 + axis } else { axis };
+        let neg = q.dir_is_neg;
         Self {
             origin: o.to_array(),
             inv_near: n.to_array(),
             inv_far: f.to_array(),
-            neg: [mask(0), mask(1), mask(2)],
+            near: [row(0, neg[0]), row(1, neg[1]), row(2, neg[2])],
+            far: [row(0, !neg[0]), row(1, !neg[1]), row(2, !neg[2])],
             fix_nan: K::NUMERICS.safe_boxes && !i.is_finite(),
         }
     }
 }
+
+const _: () = assert!(std::mem::align_of::<Node8>() == 32);
 
 /// Whether this processor has AVX2.
 #[must_use]
@@ -86,12 +99,29 @@ pub(super) trait BoxTest {
     fn test(n: &Node8, q: &Query8, t_min: f32, t_max: f32) -> ([f32; 8], u32);
 }
 
+/// The first step of the watertight test on a pack of four triangles
+/// ([`super::tri_pack`]): the lanes it does not reject. Inlined into the walk like
+/// [`BoxTest`].
+pub(super) trait PackTest {
+    /// The candidate lanes of `p` for the ray `r`.
+    fn candidates(p: &TriPack, r: &PackRay) -> u32;
+}
+
+/// What a walk over packed leaves does at a leaf: a leaf child's `first` is its first
+/// pack, `count` its triangle count. Generic over the pack test, so that the AVX2 walk
+/// tests packs in AVX2 and the portable walk in portable code.
+pub(super) trait PackLeaves {
+    /// Tests the leaf for the nearest hit before `t_max`; returns its distance.
+    fn nearest<T: PackTest>(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32>;
+    /// Whether the leaf blocks the ray.
+    fn any<T: PackTest>(&mut self, first: u32, count: u32) -> bool;
+}
+
 /// One axis of [`Sse::test`]: near and far slab distances of the eight children.
 #[inline(always)]
 fn sse_slab(n: &Node8, q: &Query8, axis: usize) -> (f32x8, f32x8) {
-    let (lo, hi) = (f32x8::from(n.bounds[axis]), f32x8::from(n.bounds[3 + axis]));
-    let neg = f32x8::from(q.neg[axis]);
-    let (lo, hi) = (neg.select(hi, lo), neg.select(lo, hi));
+    let lo = f32x8::from(n.bounds[q.near[axis]]);
+    let hi = f32x8::from(n.bounds[q.far[axis]]);
     let o = f32x8::splat(q.origin[axis]);
     let near = (lo - o) * f32x8::splat(q.inv_near[axis]);
     let far = (hi - o) * f32x8::splat(q.inv_far[axis]);
@@ -117,6 +147,13 @@ impl BoxTest for Sse {
         let t0 = nx.fast_max(ny).fast_max(nz).fast_max(f32x8::splat(t_min));
         let t1 = fx.fast_min(fy).fast_min(fz).fast_min(f32x8::splat(t_max));
         (t0.to_array(), t0.simd_le(t1).to_bitmask() & n.lanes)
+    }
+}
+
+impl PackTest for Sse {
+    #[inline(always)]
+    fn candidates(p: &TriPack, r: &PackRay) -> u32 {
+        tri_pack::candidates(p, r)
     }
 }
 
@@ -168,15 +205,18 @@ fn avx2_slab(
     axis: usize,
 ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
     use std::arch::x86_64::{
-        _CMP_UNORD_Q, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_mul_ps,
+        _CMP_UNORD_Q, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_load_ps, _mm256_mul_ps,
         _mm256_set1_ps, _mm256_sub_ps,
     };
-    // SAFETY: as in `Avx2::test`, its only caller.
+    debug_assert!(q.near[axis] < 6 && q.far[axis] < 6);
+    // SAFETY: as in `Avx2::test`, its only caller. The rows `near` and `far` are below 6
+    // (`Query8::new` makes them so, and its fields are private to this module), so each
+    // load reads eight f32 of one row of `bounds`; a row starts at a multiple of 32 bytes
+    // in a node aligned to 32 (asserted below), as the aligned load requires.
     unsafe {
-        let lo = _mm256_loadu_ps(n.bounds[axis].as_ptr());
-        let hi = _mm256_loadu_ps(n.bounds[3 + axis].as_ptr());
-        let neg = _mm256_loadu_ps(q.neg[axis].as_ptr());
-        let (lo, hi) = (_mm256_blendv_ps(lo, hi, neg), _mm256_blendv_ps(hi, lo, neg));
+        let rows = n.bounds.as_ptr();
+        let lo = _mm256_load_ps(rows.add(q.near[axis]).cast::<f32>());
+        let hi = _mm256_load_ps(rows.add(q.far[axis]).cast::<f32>());
         let o = _mm256_set1_ps(q.origin[axis]);
         let mut near = _mm256_mul_ps(_mm256_sub_ps(lo, o), _mm256_set1_ps(q.inv_near[axis]));
         let mut far = _mm256_mul_ps(_mm256_sub_ps(hi, o), _mm256_set1_ps(q.inv_far[axis]));
@@ -187,6 +227,86 @@ fn avx2_slab(
             far = _mm256_blendv_ps(far, hi, _mm256_cmp_ps::<_CMP_UNORD_Q>(far, far));
         }
         (near, far)
+    }
+}
+
+/// The pack test in AVX (f32 in four lanes, f64 in four lanes): the operations of
+/// [`tri_pack::candidates`], in the same order, lane for lane.
+#[cfg(target_arch = "x86_64")]
+impl PackTest for Avx2 {
+    #[inline(always)]
+    fn candidates(p: &TriPack, r: &PackRay) -> u32 {
+        use std::arch::x86_64::{
+            _mm_and_ps, _mm_andnot_ps, _mm_cmpeq_ps, _mm_cmpgt_ps, _mm_cmplt_ps, _mm_movemask_ps,
+            _mm_or_ps, _mm_setzero_ps,
+        };
+        // SAFETY: as in `Avx2::test` (only reached from functions compiled with AVX2,
+        // called when the processor has it); the loads in `avx2_corner` read four f32 of
+        // a `[f32; 4]` row.
+        unsafe {
+            let (p0x, p0y) = avx2_corner(p, r, 0);
+            let (p1x, p1y) = avx2_corner(p, r, 1);
+            let (p2x, p2y) = avx2_corner(p, r, 2);
+            let e0 = avx2_edge(p1x, p2y, p1y, p2x);
+            let e1 = avx2_edge(p2x, p0y, p2y, p0x);
+            let e2 = avx2_edge(p0x, p1y, p0y, p1x);
+            let z = _mm_setzero_ps();
+            let zero = _mm_or_ps(
+                _mm_or_ps(_mm_cmpeq_ps(e0, z), _mm_cmpeq_ps(e1, z)),
+                _mm_cmpeq_ps(e2, z),
+            );
+            let neg = _mm_or_ps(
+                _mm_or_ps(_mm_cmplt_ps(e0, z), _mm_cmplt_ps(e1, z)),
+                _mm_cmplt_ps(e2, z),
+            );
+            let pos = _mm_or_ps(
+                _mm_or_ps(_mm_cmpgt_ps(e0, z), _mm_cmpgt_ps(e1, z)),
+                _mm_cmpgt_ps(e2, z),
+            );
+            let reject = _mm_movemask_ps(_mm_andnot_ps(zero, _mm_and_ps(neg, pos))) as u32;
+            !reject & p.lanes
+        }
+    }
+}
+
+/// Corner `c` of the four lanes, translated, permuted and sheared: `(x + sx z, y + sy z)`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx2_corner(
+    p: &TriPack,
+    r: &PackRay,
+    c: usize,
+) -> (std::arch::x86_64::__m128, std::arch::x86_64::__m128) {
+    use std::arch::x86_64::{_mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_set1_ps, _mm_sub_ps};
+    // SAFETY: as in `PackTest for Avx2`, its only caller.
+    unsafe {
+        let row = |axis: usize| _mm_loadu_ps(p.rows[3 * c + r.k[axis]].as_ptr());
+        let x = _mm_sub_ps(row(0), _mm_set1_ps(r.o[0]));
+        let y = _mm_sub_ps(row(1), _mm_set1_ps(r.o[1]));
+        let z = _mm_sub_ps(row(2), _mm_set1_ps(r.o[2]));
+        (
+            _mm_add_ps(x, _mm_mul_ps(_mm_set1_ps(r.sx), z)),
+            _mm_add_ps(y, _mm_mul_ps(_mm_set1_ps(r.sy), z)),
+        )
+    }
+}
+
+/// [`crate::geom::triangle::edge`] in four lanes: `a*b - c*d` in f64 (the products
+/// exact), rounded once to f32.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx2_edge(
+    a: std::arch::x86_64::__m128,
+    b: std::arch::x86_64::__m128,
+    c: std::arch::x86_64::__m128,
+    d: std::arch::x86_64::__m128,
+) -> std::arch::x86_64::__m128 {
+    use std::arch::x86_64::{_mm256_cvtpd_ps, _mm256_cvtps_pd, _mm256_mul_pd, _mm256_sub_pd};
+    // SAFETY: as in `PackTest for Avx2`, its only caller; no memory is touched.
+    unsafe {
+        let ab = _mm256_mul_pd(_mm256_cvtps_pd(a), _mm256_cvtps_pd(b));
+        let cd = _mm256_mul_pd(_mm256_cvtps_pd(c), _mm256_cvtps_pd(d));
+        _mm256_cvtpd_ps(_mm256_sub_pd(ab, cd))
     }
 }
 
@@ -260,4 +380,103 @@ pub(super) fn any_hit(
     }
     let _ = avx2;
     bvh.walk_any::<Sse>(q8, stack, root, t_min, t_max, leaf)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn intersect_packs_avx2<L: PackLeaves>(
+    bvh: &Bvh8,
+    q8: &Query8,
+    stack: &mut Stack,
+    root: u32,
+    t_min: f32,
+    t_max: f32,
+    leaves: &mut L,
+) -> f32 {
+    bvh.walk::<Avx2>(q8, stack, root, t_min, t_max, |first, count, t_max| {
+        leaves.nearest::<Avx2>(first, count, t_max)
+    })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn any_hit_packs_avx2<L: PackLeaves>(
+    bvh: &Bvh8,
+    q8: &Query8,
+    stack: &mut Stack,
+    root: u32,
+    t_min: f32,
+    t_max: f32,
+    leaves: &mut L,
+) -> bool {
+    bvh.walk_any::<Avx2>(q8, stack, root, t_min, t_max, |first, count| {
+        leaves.any::<Avx2>(first, count)
+    })
+}
+
+/// The nearest-first walk of `bvh` over packed leaves from inner node `root`: box and pack
+/// tests in AVX2 when `avx2`, portable otherwise.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn intersect_packs<L: PackLeaves>(
+    bvh: &Bvh8,
+    avx2: bool,
+    q8: &Query8,
+    stack: &mut Stack,
+    root: u32,
+    t_min: f32,
+    t_max: f32,
+    leaves: &mut L,
+) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: as in `intersect`.
+        return unsafe { intersect_packs_avx2(bvh, q8, stack, root, t_min, t_max, leaves) };
+    }
+    let _ = avx2;
+    bvh.walk::<Sse>(q8, stack, root, t_min, t_max, |first, count, t_max| {
+        leaves.nearest::<Sse>(first, count, t_max)
+    })
+}
+
+/// The any-hit walk of `bvh` over packed leaves, as [`intersect_packs`].
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn any_hit_packs<L: PackLeaves>(
+    bvh: &Bvh8,
+    avx2: bool,
+    q8: &Query8,
+    stack: &mut Stack,
+    root: u32,
+    t_min: f32,
+    t_max: f32,
+    leaves: &mut L,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: as in `intersect`.
+        return unsafe { any_hit_packs_avx2(bvh, q8, stack, root, t_min, t_max, leaves) };
+    }
+    let _ = avx2;
+    bvh.walk_any::<Sse>(q8, stack, root, t_min, t_max, |first, count| {
+        leaves.any::<Sse>(first, count)
+    })
+}
+
+/// The AVX2 pack test, for tests: `None` when this processor has no AVX2.
+#[cfg(test)]
+pub(super) fn candidates_avx2(p: &TriPack, r: &PackRay) -> Option<u32> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn run(p: &TriPack, r: &PackRay) -> u32 {
+            <Avx2 as PackTest>::candidates(p, r)
+        }
+        if has_avx2() {
+            // SAFETY: the processor has AVX2 (checked just now).
+            return Some(unsafe { run(p, r) });
+        }
+    }
+    let _ = (p, r);
+    None
 }

@@ -220,6 +220,21 @@ impl WatertightRay {
         }
     }
 
+    /// What a test of several triangles at once needs to repeat this ray's arithmetic lane
+    /// by lane (`accel::tri_pack`): the permutation `k` (the axes that become x, y, z),
+    /// the origin's components in that order, and the shears `sx`, `sy`.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn lanes(&self) -> ([usize; 3], [f32; 3], f32, f32) {
+        let o = self.origin.to_array();
+        (
+            self.k,
+            [o[self.k[0]], o[self.k[1]], o[self.k[2]]],
+            self.sx,
+            self.sy,
+        )
+    }
+
     /// `p - origin`, permuted.
     #[inline(always)]
     fn local(&self, p: Vec3) -> Vec3 {
@@ -232,7 +247,7 @@ impl WatertightRay {
 /// difference is rounded, once, before the cast back. Two triangles sharing an edge get
 /// exactly opposite values for it, so no ray slips between them.
 #[inline(always)]
-fn edge(a: f32, b: f32, c: f32, d: f32) -> f32 {
+pub(crate) fn edge(a: f32, b: f32, c: f32, d: f32) -> f32 {
     edge_f64(a, b, c, d) as f32
 }
 

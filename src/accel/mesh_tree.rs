@@ -1,0 +1,329 @@
+//! A mesh's tree: the eight-wide collapse of its binary BVH ([`Bvh8`]) whose leaves lead
+//! into packs of four triangles ([`super::tri_pack`]), so that the watertight test's edge
+//! step runs on four triangles at once in the walk's instruction set.
+//!
+//! Kernels with the watertight test walk the packs; the others (Moller-Trumbore) walk the
+//! same tree and test the mesh's own triangles one by one. Either way a leaf's triangles
+//! are tested in mesh order with the running `t_max`, as [`super::nearest_triangle`] does,
+//! so the hit is the one the scalar loop finds, bit for bit.
+
+use super::LazyTriangleRay;
+use super::bvh8::{Bvh8, Stack};
+use super::simd8::{PackLeaves, PackTest};
+use super::tri_pack::{self, PackRay, TriPack};
+use crate::geom::numerics::Kernel;
+use crate::geom::{RayQuery, Triangle, TriangleHit};
+use std::marker::PhantomData;
+
+/// The tree of one mesh and its packs.
+#[derive(Debug, Clone, Default)]
+pub struct MeshBvh {
+    /// Leaf children: first pack and triangle count.
+    tree: Bvh8,
+    /// The triangles, four to a pack, leaf by leaf (a leaf of `n` takes `n.div_ceil(4)`).
+    packs: Vec<TriPack>,
+}
+
+impl MeshBvh {
+    /// Packs the leaves of `tree`, whose leaf children are runs of `tris` (in leaf order).
+    #[must_use]
+    pub fn new(mut tree: Bvh8, tris: &[Triangle]) -> Self {
+        let mut packs = Vec::with_capacity(tris.len().div_ceil(2));
+        tree.map_leaves(|first, count| tri_pack::push_leaf(&mut packs, tris, first, count));
+        packs.shrink_to_fit();
+        Self { tree, packs }
+    }
+
+    /// The number of packs.
+    #[must_use]
+    pub fn pack_count(&self) -> usize {
+        self.packs.len()
+    }
+
+    /// The same tree and packs, tested without AVX2 (for tests).
+    #[cfg(test)]
+    #[must_use]
+    pub(super) fn portable(&self) -> Self {
+        Self {
+            tree: self.tree.portable(),
+            packs: self.packs.clone(),
+        }
+    }
+
+    /// The nearest hit among `tris` (the mesh's triangles, in leaf order) in
+    /// `[t_min, t_max]`: the triangle's index and hit.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn intersect<K: Kernel>(
+        &self,
+        tris: &[Triangle],
+        q: &RayQuery,
+        ray: &mut LazyTriangleRay,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<(u32, TriangleHit)> {
+        if K::NUMERICS.watertight_triangles {
+            let mut leaves = Leaves::<K> {
+                packs: &self.packs,
+                ray,
+                pack_ray: None,
+                t_min,
+                t_max_any: t_max,
+                best: None,
+                kernel: PhantomData,
+            };
+            self.tree
+                .intersect_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
+            return leaves.best;
+        }
+        let mut found = None;
+        let packs = &self.packs;
+        self.tree
+            .intersect::<K>(q, stack, t_min, t_max, |pack, count, t_max| {
+                let first = packs[pack as usize].first;
+                let (k, h) =
+                    super::nearest_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)?;
+                found = Some((k, h));
+                Some(h.t)
+            });
+        found
+    }
+
+    /// Whether any of `tris` blocks the ray in `[t_min, t_max]`.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn any_hit<K: Kernel>(
+        &self,
+        tris: &[Triangle],
+        q: &RayQuery,
+        ray: &mut LazyTriangleRay,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+    ) -> bool {
+        if K::NUMERICS.watertight_triangles {
+            let mut leaves = Leaves::<K> {
+                packs: &self.packs,
+                ray,
+                pack_ray: None,
+                t_min,
+                t_max_any: t_max,
+                best: None,
+                kernel: PhantomData,
+            };
+            return self
+                .tree
+                .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
+        }
+        let packs = &self.packs;
+        self.tree
+            .any_hit::<K>(q, stack, t_min, t_max, |pack, count| {
+                let first = packs[pack as usize].first;
+                super::any_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)
+            })
+    }
+}
+
+/// The leaf tests of one ray's walk over the packs.
+struct Leaves<'a, 'q, K> {
+    packs: &'a [TriPack],
+    ray: &'a mut LazyTriangleRay<'q>,
+    /// Made with the ray's watertight preparation, at the first leaf.
+    pack_ray: Option<PackRay>,
+    t_min: f32,
+    /// The any-hit walk's `t_max` (the nearest-hit walk passes its own at each leaf).
+    t_max_any: f32,
+    /// The nearest hit so far: triangle index and hit.
+    best: Option<(u32, TriangleHit)>,
+    kernel: PhantomData<K>,
+}
+
+impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
+    #[inline(always)]
+    fn nearest<T: PackTest>(&mut self, first: u32, count: u32, mut t_max: f32) -> Option<f32> {
+        let w = self.ray.get();
+        let r = *self
+            .pack_ray
+            .get_or_insert_with(|| PackRay::new(&w.watertight));
+        let mut hit = None;
+        let packs = &self.packs[first as usize..(first + count.div_ceil(4)) as usize];
+        for p in packs {
+            let mut lanes = T::candidates(p, &r);
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let (a, b, c) = p.corners(lane);
+                if let Some(h) = K::triangle_prepared(a, b, c, w, self.t_min, t_max) {
+                    t_max = h.t;
+                    hit = Some(h.t);
+                    self.best = Some((p.first + lane as u32, h));
+                }
+            }
+        }
+        hit
+    }
+
+    #[inline(always)]
+    fn any<T: PackTest>(&mut self, first: u32, count: u32) -> bool {
+        let w = self.ray.get();
+        let r = *self
+            .pack_ray
+            .get_or_insert_with(|| PackRay::new(&w.watertight));
+        let packs = &self.packs[first as usize..(first + count.div_ceil(4)) as usize];
+        for p in packs {
+            let mut lanes = T::candidates(p, &r);
+            while lanes != 0 {
+                let lane = lanes.trailing_zeros() as usize;
+                lanes &= lanes - 1;
+                let (a, b, c) = p.corners(lane);
+                if K::triangle_prepared(a, b, c, w, self.t_min, self.t_max_any).is_some() {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::bvh::{Bvh, SplitMethod};
+    use crate::factory::obj;
+    use crate::geom::numerics::{NaiveTriangles, Robust};
+    use crate::geom::{Mesh, Ray};
+    use crate::rng::Rng;
+    use crate::shade::ShaderId;
+    use glam::Vec3;
+    use std::path::Path;
+
+    /// The bunny in leaf order, its tree over packs and the plain eight-wide tree of the
+    /// same binary tree (leaves leading to the triangles).
+    fn bunny(method: SplitMethod) -> (Mesh, MeshBvh, Bvh8) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bunny.obj");
+        let bytes = std::fs::read(&path).unwrap();
+        let mut mesh = obj::parse(&path, &bytes, ShaderId(0), 25.0, Vec3::new(-3.0, 0.0, 0.0))
+            .unwrap()
+            .mesh;
+        let tris = &mesh.triangles;
+        let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
+        let order = bvh.make_items_contiguous();
+        mesh.triangles = order.iter().map(|&k| mesh.triangles[k as usize]).collect();
+        let plain = Bvh8::from_binary(&bvh);
+        let packed = MeshBvh::new(plain.clone(), &mesh.triangles);
+        (mesh, packed, plain)
+    }
+
+    /// Rays at the bunny's corners, edge midpoints and random points, from all around.
+    fn rays(mesh: &Mesh, rng: &mut Rng) -> Vec<Ray> {
+        let c = mesh.bounds().centroid();
+        let mut v = Vec::new();
+        for (i, t) in mesh.triangles.iter().enumerate().step_by(3) {
+            let target = match i % 4 {
+                0 => t.a,
+                1 => (t.b + t.c) * 0.5,
+                2 => (t.a + t.b + t.c) / 3.0,
+                _ => c + (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 3.0,
+            };
+            let origin = c + (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * 12.0;
+            if let Some(d) = (target - origin).try_normalize() {
+                v.push(Ray::new(origin, d));
+            }
+        }
+        v
+    }
+
+    /// The walk over packs finds what the plain walk with the scalar leaf loop finds
+    /// (triangle, distance and barycentric weights, bit for bit), with and without AVX2,
+    /// and the nearest distance of testing every triangle; any-hit agrees.
+    fn check<K: Kernel>(method: SplitMethod) {
+        let (mesh, packed, plain) = bunny(method);
+        let portable = packed.portable();
+        let tris = &mesh.triangles;
+        let mut rng = Rng::seeded(0x5851_f42d_4c95_7f2d);
+        let mut stack = Stack::default();
+        let mut hits = 0;
+        for ray in rays(&mesh, &mut rng) {
+            let q = RayQuery::new(ray);
+            let tri_ray = crate::geom::numerics::TriangleRay::new(&ray);
+            let mut expect = None;
+            plain.intersect::<K>(
+                &q,
+                &mut stack,
+                1e-5,
+                f32::INFINITY,
+                |first, count, t_max| {
+                    let (k, h) = super::super::nearest_triangle::<K>(
+                        tris, first, count, &tri_ray, 1e-5, t_max,
+                    )?;
+                    expect = Some((k, h));
+                    Some(h.t)
+                },
+            );
+            let brute = tris
+                .iter()
+                .filter_map(|t| K::triangle(t.a, t.b, t.c, &ray, 1e-5, f32::INFINITY))
+                .map(|h| h.t)
+                .min_by(f32::total_cmp);
+            assert_eq!(expect.map(|e| e.1.t), brute, "{ray:?}");
+            for tree in [&packed, &portable] {
+                let mut lazy = LazyTriangleRay::new(&ray);
+                let got = tree.intersect::<K>(tris, &q, &mut lazy, &mut stack, 1e-5, f32::INFINITY);
+                assert_eq!(got, expect, "{ray:?}");
+                let mut lazy = LazyTriangleRay::new(&ray);
+                let any = tree.any_hit::<K>(tris, &q, &mut lazy, &mut stack, 1e-5, f32::INFINITY);
+                assert_eq!(any, expect.is_some(), "{ray:?}");
+                if let Some((_, h)) = expect {
+                    // Short of the hit, nothing blocks.
+                    let mut lazy = LazyTriangleRay::new(&ray);
+                    let t_max = f32::from_bits(h.t.to_bits() - 1);
+                    let short = tree.intersect::<K>(tris, &q, &mut lazy, &mut stack, 1e-5, t_max);
+                    let mut lazy = LazyTriangleRay::new(&ray);
+                    let any = tree.any_hit::<K>(tris, &q, &mut lazy, &mut stack, 1e-5, t_max);
+                    assert_eq!((short.is_some(), any), (false, false), "{ray:?}");
+                }
+            }
+            hits += usize::from(expect.is_some());
+        }
+        assert!(hits > 600, "{hits}");
+    }
+
+    #[test]
+    fn packed_walk_finds_the_scalar_hit_robust() {
+        check::<Robust>(SplitMethod::Sah);
+        check::<Robust>(SplitMethod::Spec);
+    }
+
+    #[test]
+    fn packed_walk_finds_the_scalar_hit_moller_trumbore() {
+        check::<NaiveTriangles>(SplitMethod::Sah);
+    }
+
+    /// A mesh small enough to be one leaf: the root is a leaf of packs.
+    #[test]
+    fn a_leaf_root_leads_into_packs() {
+        let tris: Vec<Triangle> = (0..3)
+            .map(|i| {
+                let z = i as f32;
+                Triangle::new(
+                    Vec3::new(-1.0, -1.0, z),
+                    Vec3::new(1.0, -1.0, z),
+                    Vec3::new(0.0, 1.0, z),
+                )
+            })
+            .collect();
+        let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), SplitMethod::Sah);
+        bvh.make_items_contiguous();
+        let tree = MeshBvh::new(Bvh8::from_binary(&bvh), &tris);
+        let ray = Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::Z);
+        let q = RayQuery::new(ray);
+        let mut lazy = LazyTriangleRay::new(&ray);
+        let mut stack = Stack::default();
+        let (k, h) = tree
+            .intersect::<Robust>(&tris, &q, &mut lazy, &mut stack, 1e-5, f32::INFINITY)
+            .unwrap();
+        assert_eq!(h.t, 5.0);
+        assert_eq!(tris[k as usize].a.z, 0.0);
+    }
+}
