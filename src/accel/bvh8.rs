@@ -107,6 +107,88 @@ impl Bvh8 {
         out
     }
 
+    /// Collapses a binary BVH whose items are contiguous in leaf order, choosing which
+    /// binary nodes become wide nodes by the surface area heuristic (the collapse of
+    /// Ylitie, Karras and Laine 2017, without merging leaves): of all the ways to give
+    /// every wide node at most eight children, the one whose wide nodes have the least
+    /// total surface area, which is the expected number of wide-node tests of a ray
+    /// through the root's box, plus a small charge per node so that equal choices take
+    /// fewer, fuller nodes. The greedy collapse of [`Self::from_binary`] fills the top
+    /// of the tree and leaves many nodes of two or three children below.
+    #[must_use]
+    pub fn from_binary_filled(bvh: &Bvh) -> Self {
+        let nodes2 = bvh.nodes();
+        let mut out = Self::default();
+        if nodes2.is_empty() {
+            return out;
+        }
+        out.bounds = nodes2[0].bounds;
+        if nodes2[0].is_leaf() {
+            out.root = (nodes2[0].offset, nodes2[0].count);
+            return out;
+        }
+        let mut plan = vec![Plan::default(); nodes2.len()];
+        let root_area = nodes2[0].bounds.surface_area().max(f32::MIN_POSITIVE);
+        plan_subtree(nodes2, 0, nodes2.len(), &mut plan, 1.0 / root_area);
+        let index = out.collapse_planned(nodes2, &plan, 0);
+        out.root = (index, 0);
+        out.nodes.shrink_to_fit();
+        out
+    }
+
+    /// Builds the wide node for binary inner node `i` by `plan`; returns its index.
+    fn collapse_planned(&mut self, nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> u32 {
+        let mut kids = [0usize; 8];
+        let mut len = 0;
+        expand(
+            nodes2,
+            plan,
+            i + 1,
+            plan[i].split[8] as usize,
+            &mut kids,
+            &mut len,
+        );
+        expand(
+            nodes2,
+            plan,
+            nodes2[i].offset as usize,
+            8 - plan[i].split[8] as usize,
+            &mut kids,
+            &mut len,
+        );
+        let index = self.nodes.len();
+        let mut node = Node8 {
+            bounds: [
+                [f32::INFINITY; 8],
+                [f32::INFINITY; 8],
+                [f32::INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+            ],
+            child: [0; 8],
+            count: [EMPTY; 8],
+            lanes: (1u32 << len) - 1,
+        };
+        self.nodes.push(node);
+        for (lane, &c) in kids[..len].iter().enumerate() {
+            let n = nodes2[c];
+            for axis in 0..3 {
+                node.bounds[axis][lane] = n.bounds.min[axis];
+                node.bounds[3 + axis][lane] = n.bounds.max[axis];
+            }
+            if n.is_leaf() {
+                node.child[lane] = n.offset;
+                node.count[lane] = n.count;
+            } else {
+                node.child[lane] = self.collapse_planned(nodes2, plan, c);
+                node.count[lane] = 0;
+            }
+        }
+        self.nodes[index] = node;
+        index as u32
+    }
+
     /// Builds the wide node for binary inner node `i`; returns its index.
     fn collapse(&mut self, nodes2: &[super::bvh::Node], i: usize) -> u32 {
         // Open the largest inner child until there are eight, keeping the order (a
@@ -161,23 +243,6 @@ impl Bvh8 {
         }
         self.nodes[index] = node;
         index as u32
-    }
-
-    /// Replaces each leaf child's first item by `f(first, count)`, leaf by leaf in node
-    /// order (the root's too, when the root is a leaf): for trees whose leaves lead into
-    /// packs of items rather than to the items themselves.
-    pub(super) fn map_leaves(&mut self, mut f: impl FnMut(u32, u32) -> u32) {
-        let (root, count) = self.root;
-        if count != EMPTY && count > 0 {
-            self.root.0 = f(root, u32::from(count));
-        }
-        for n in &mut self.nodes {
-            for lane in 0..8 {
-                if n.lanes & (1 << lane) != 0 && n.count[lane] > 0 {
-                    n.child[lane] = f(n.child[lane], u32::from(n.count[lane]));
-                }
-            }
-        }
     }
 
     /// The same tree, tested without AVX2 (the portable path), for tests.
@@ -422,6 +487,95 @@ impl Bvh8 {
     }
 }
 
+/// The cost of a wide node beyond its surface area (relative to the root's): a tie
+/// breaker that prefers fewer nodes.
+const NODE_CHARGE: f32 = 1e-6;
+
+/// The collapse's choice at one binary inner node, for [`Bvh8::from_binary_filled`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Plan {
+    /// `split[j]` (`j` in 2..=8): given at most `j` lanes for this node's subtree, how
+    /// many its first child's subtree takes when the node is opened.
+    split: [u8; 9],
+    /// Bit `j`: with at most `j` lanes, the node is opened (its children's lanes take its
+    /// place) rather than kept as one lane (then it is a wide node of its own).
+    open: u16,
+}
+
+/// Fills the plan of the subtree of binary node `i`, which is the nodes `i..end`, into
+/// `plan` (slot `k - i` for node `k`), and returns `forest[j]`: the least cost of the
+/// subtree given at most `j` lanes (`j` in 1..=8; entry 0 unused). Large subtrees are
+/// planned on all cores; the result does not depend on how.
+fn plan_subtree(
+    nodes2: &[super::bvh::Node],
+    i: usize,
+    end: usize,
+    plan: &mut [Plan],
+    scale: f32,
+) -> [f32; 9] {
+    let n = nodes2[i];
+    if n.is_leaf() {
+        // A leaf is one lane wherever it goes; its cost is the same in every plan.
+        return [0.0; 9];
+    }
+    let (left, right) = (i + 1, n.offset as usize);
+    let (mine, rest) = plan.split_at_mut(1);
+    let (lp, rp) = rest.split_at_mut(right - left);
+    let (fl, fr) = if end - i > 8192 {
+        rayon::join(
+            || plan_subtree(nodes2, left, right, lp, scale),
+            || plan_subtree(nodes2, right, end, rp, scale),
+        )
+    } else {
+        (
+            plan_subtree(nodes2, left, right, lp, scale),
+            plan_subtree(nodes2, right, end, rp, scale),
+        )
+    };
+    let p = &mut mine[0];
+    // dist[j]: the two children's subtrees in at most j lanes together.
+    let mut dist = [f32::INFINITY; 9];
+    for j in 2..=8 {
+        for a in 1..j {
+            let c = fl[a] + fr[j - a];
+            if c < dist[j] {
+                dist[j] = c;
+                p.split[j] = a as u8;
+            }
+        }
+    }
+    // Kept as one lane, the node is a wide node over its children's best eight lanes.
+    let keep = n.bounds.surface_area() * scale + NODE_CHARGE + dist[8];
+    let mut forest = [keep; 9];
+    for j in 2..=8 {
+        if dist[j] < keep {
+            forest[j] = dist[j];
+            p.open |= 1 << j;
+        }
+    }
+    forest
+}
+
+/// Appends to `kids` the lanes that binary node `c` takes given at most `j` of them.
+fn expand(
+    nodes2: &[super::bvh::Node],
+    plan: &[Plan],
+    c: usize,
+    j: usize,
+    kids: &mut [usize; 8],
+    len: &mut usize,
+) {
+    let n = nodes2[c];
+    if n.is_leaf() || j < 2 || plan[c].open & (1 << j) == 0 {
+        kids[*len] = c;
+        *len += 1;
+        return;
+    }
+    let a = plan[c].split[j] as usize;
+    expand(nodes2, plan, c + 1, a, kids, len);
+    expand(nodes2, plan, n.offset as usize, j - a, kids, len);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -442,6 +596,67 @@ mod tests {
                 Aabb::new(p, p + Vec3::splat(0.6))
             })
             .collect()
+    }
+
+    /// Every leaf child (first item, count) of the tree, sorted; each exactly once.
+    fn leaf_lanes(tree: &Bvh8) -> Vec<(u32, u16)> {
+        let mut v: Vec<(u32, u16)> = tree
+            .nodes
+            .iter()
+            .flat_map(|n| {
+                (0..8)
+                    .filter(|&l| n.lanes & (1 << l) != 0)
+                    .map(|l| (n.child[l], n.count[l]))
+            })
+            .filter(|&(_, c)| c > 0)
+            .collect();
+        if tree.root.1 != EMPTY && tree.root.1 > 0 {
+            v.push(tree.root);
+        }
+        v.sort_unstable();
+        v
+    }
+
+    /// The filled collapse of a large tree has fuller nodes: on the bunny (SAH) at least
+    /// six children a node on average, against the greedy collapse's fewer.
+    #[test]
+    fn the_filled_collapse_fills_its_nodes() {
+        use crate::geom::Triangle;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bunny.obj");
+        let bytes = std::fs::read(&path).unwrap();
+        let mesh =
+            crate::factory::obj::parse(&path, &bytes, crate::shade::ShaderId(0), 1.0, Vec3::ZERO)
+                .unwrap()
+                .mesh;
+        let b: Vec<Aabb> = mesh.triangles.iter().map(Triangle::bounds).collect();
+        let mut bvh = Bvh::build(&b, SplitMethod::Sah);
+        bvh.make_items_contiguous();
+        let (greedy, filled) = (Bvh8::from_binary(&bvh), Bvh8::from_binary_filled(&bvh));
+        let lanes = |t: &Bvh8| {
+            t.nodes
+                .iter()
+                .map(|n| n.lanes.count_ones() as usize)
+                .sum::<usize>() as f64
+                / t.len() as f64
+        };
+        assert!(lanes(&filled) >= 6.0, "{} children a node", lanes(&filled));
+        assert!(
+            lanes(&filled) > lanes(&greedy) + 1.0,
+            "{} vs {}",
+            lanes(&filled),
+            lanes(&greedy)
+        );
+        // Every inner child is a node, every node but the root a child once.
+        let inner: usize = filled
+            .nodes
+            .iter()
+            .map(|n| {
+                (0..8)
+                    .filter(|&l| n.lanes & (1 << l) != 0 && n.count[l] == 0)
+                    .count()
+            })
+            .sum();
+        assert_eq!(inner + 1, filled.len());
     }
 
     fn leaves<K: Kernel>(wide: &Bvh8, q: &RayQuery, stack: &mut Stack) -> Vec<u32> {
@@ -477,6 +692,19 @@ mod tests {
                     eight.len(),
                     four.len()
                 );
+                let filled = Bvh8::from_binary_filled(&bvh);
+                let filled_portable = filled.portable();
+                assert!(
+                    filled.len() <= eight.len(),
+                    "{method:?}, n = {n}: {} filled nodes, {} greedy",
+                    filled.len(),
+                    eight.len()
+                );
+                assert_eq!(
+                    leaf_lanes(&filled),
+                    leaf_lanes(&eight),
+                    "{method:?}, n = {n}"
+                );
                 let mut stack4 = bvh4::Stack::default();
                 let mut stack = Stack::default();
                 for k in 0..300 {
@@ -492,11 +720,13 @@ mod tests {
                     expect.sort_unstable();
                     assert_eq!(leaves::<Robust>(&eight, &q, &mut stack), expect);
                     assert_eq!(leaves::<Robust>(&portable, &q, &mut stack), expect);
+                    assert_eq!(leaves::<Robust>(&filled, &q, &mut stack), expect);
+                    assert_eq!(leaves::<Robust>(&filled_portable, &q, &mut stack), expect);
                     assert_eq!(
                         leaves::<NaiveBoxes>(&eight, &q, &mut stack),
                         leaves::<NaiveBoxes>(&portable, &q, &mut stack)
                     );
-                    for tree in [&eight, &portable] {
+                    for tree in [&eight, &portable, &filled, &filled_portable] {
                         let any =
                             tree.any_hit::<Robust>(&q, &mut stack, 0.0, f32::INFINITY, |_, _| true);
                         assert_eq!(any, !expect.is_empty());

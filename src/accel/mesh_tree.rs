@@ -1,6 +1,7 @@
-//! A mesh's tree: the eight-wide collapse of its binary BVH ([`Bvh8`]) whose leaves lead
-//! into packs of four triangles ([`super::tri_pack`]), so that the watertight test's edge
-//! step runs on four triangles at once in the walk's instruction set.
+//! A mesh's tree: the eight-wide collapse of its binary BVH ([`Bvh8`]) and the mesh's
+//! triangles copied into packs of four ([`super::tri_pack`]), so that the watertight
+//! test's edge step runs on four triangles at once in the walk's instruction set (a leaf's
+//! run of triangles covers lanes of one pack or of a few consecutive ones).
 //!
 //! Kernels with the watertight test walk the packs; the others (Moller-Trumbore) walk the
 //! same tree and test the mesh's own triangles one by one. Either way a leaf's triangles
@@ -18,20 +19,21 @@ use std::marker::PhantomData;
 /// The tree of one mesh and its packs.
 #[derive(Debug, Clone, Default)]
 pub struct MeshBvh {
-    /// Leaf children: first pack and triangle count.
+    /// Leaf children: runs of triangles (first and count).
     tree: Bvh8,
-    /// The triangles, four to a pack, leaf by leaf (a leaf of `n` takes `n.div_ceil(4)`).
+    /// The triangles, four to a pack, in leaf order ([`TriPack`]).
     packs: Vec<TriPack>,
 }
 
 impl MeshBvh {
-    /// Packs the leaves of `tree`, whose leaf children are runs of `tris` (in leaf order).
+    /// The tree `tree`, whose leaf children are runs of `tris` (in leaf order), and the
+    /// packs of `tris`.
     #[must_use]
-    pub fn new(mut tree: Bvh8, tris: &[Triangle]) -> Self {
-        let mut packs = Vec::with_capacity(tris.len().div_ceil(2));
-        tree.map_leaves(|first, count| tri_pack::push_leaf(&mut packs, tris, first, count));
-        packs.shrink_to_fit();
-        Self { tree, packs }
+    pub fn new(tree: Bvh8, tris: &[Triangle]) -> Self {
+        Self {
+            tree,
+            packs: tri_pack::packs(tris),
+        }
     }
 
     /// The number of packs.
@@ -78,10 +80,8 @@ impl MeshBvh {
             return leaves.best;
         }
         let mut found = None;
-        let packs = &self.packs;
         self.tree
-            .intersect::<K>(q, stack, t_min, t_max, |pack, count, t_max| {
-                let first = packs[pack as usize].first;
+            .intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
                 let (k, h) =
                     super::nearest_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)?;
                 found = Some((k, h));
@@ -116,10 +116,8 @@ impl MeshBvh {
                 .tree
                 .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
         }
-        let packs = &self.packs;
         self.tree
-            .any_hit::<K>(q, stack, t_min, t_max, |pack, count| {
-                let first = packs[pack as usize].first;
+            .any_hit::<K>(q, stack, t_min, t_max, |first, count| {
                 super::any_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)
             })
     }
@@ -147,17 +145,17 @@ impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
             .pack_ray
             .get_or_insert_with(|| PackRay::new(&w.watertight));
         let mut hit = None;
-        let packs = &self.packs[first as usize..(first + count.div_ceil(4)) as usize];
-        for p in packs {
-            let mut lanes = T::candidates(p, &r);
+        for k in first / 4..=(first + count - 1) / 4 {
+            let p = &self.packs[k as usize];
+            let mut lanes = T::candidates(p, &r) & tri_pack::leaf_lanes(k, first, count);
             while lanes != 0 {
-                let lane = lanes.trailing_zeros() as usize;
+                let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                let (a, b, c) = p.corners(lane);
+                let (a, b, c) = p.corners(lane as usize);
                 if let Some(h) = K::triangle_prepared(a, b, c, w, self.t_min, t_max) {
                     t_max = h.t;
                     hit = Some(h.t);
-                    self.best = Some((p.first + lane as u32, h));
+                    self.best = Some((4 * k + lane, h));
                 }
             }
         }
@@ -170,9 +168,9 @@ impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
         let r = *self
             .pack_ray
             .get_or_insert_with(|| PackRay::new(&w.watertight));
-        let packs = &self.packs[first as usize..(first + count.div_ceil(4)) as usize];
-        for p in packs {
-            let mut lanes = T::candidates(p, &r);
+        for k in first / 4..=(first + count - 1) / 4 {
+            let p = &self.packs[k as usize];
+            let mut lanes = T::candidates(p, &r) & tri_pack::leaf_lanes(k, first, count);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;

@@ -160,7 +160,7 @@ impl Accel {
                             attrs.permute(&order);
                             permute_in_place(triangles, order);
                         },
-                        || rayon::join(|| bvh.stats(), || Bvh8::from_binary(&bvh)),
+                        || rayon::join(|| bvh.stats(), || Bvh8::from_binary_filled(&bvh)),
                     );
                     stats.meshes.push((i, s));
                     stats.eight_wide_nodes += wide.len();

@@ -264,7 +264,7 @@ impl PackTest for Avx2 {
                 _mm_cmpgt_ps(e2, z),
             );
             let reject = _mm_movemask_ps(_mm_andnot_ps(zero, _mm_and_ps(neg, pos))) as u32;
-            !reject & p.lanes
+            !reject & 0xF
         }
     }
 }

@@ -19,25 +19,24 @@ use crate::geom::Triangle;
 use crate::geom::triangle::{WatertightRay, edge};
 use glam::Vec3;
 
-/// Four triangles of one leaf, lane `i` being triangle `first + i` of the mesh (in leaf
-/// order). 160 bytes; lanes past the leaf's end hold zeros and are masked off.
+/// Four consecutive triangles of a mesh (in leaf order): pack `p` holds triangles
+/// `4p..4p + 4`, lane `i` triangle `4p + i`, so a leaf's run of triangles is a run of
+/// lanes of one or a few packs, and the packs take what the triangles take (36 bytes a
+/// triangle). 144 bytes; the last pack of a mesh whose length is not a multiple of four
+/// holds zeros in its spare lanes, which no leaf covers.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(16))]
 pub struct TriPack {
     /// Rows 0-2: corner `a`'s x, y, z of the four lanes; 3-5: `b`'s; 6-8: `c`'s.
     pub(super) rows: [[f32; 4]; 9],
-    /// The mesh index of lane 0's triangle.
-    pub(super) first: u32,
-    /// Bit `i` set when lane `i` holds a triangle.
-    pub(super) lanes: u32,
 }
 
-const _: () = assert!(std::mem::size_of::<TriPack>() == 160);
+const _: () = assert!(std::mem::size_of::<TriPack>() == 144);
 
 impl TriPack {
-    /// The pack of `tris` (one to four triangles), the first being mesh triangle `first`.
+    /// The pack of `tris` (one to four triangles).
     #[must_use]
-    pub fn new(tris: &[Triangle], first: u32) -> Self {
+    pub fn new(tris: &[Triangle]) -> Self {
         debug_assert!(!tris.is_empty() && tris.len() <= 4);
         let mut rows = [[0.0f32; 4]; 9];
         for (lane, t) in tris.iter().enumerate() {
@@ -47,11 +46,7 @@ impl TriPack {
                 }
             }
         }
-        Self {
-            rows,
-            first,
-            lanes: (1u32 << tris.len()) - 1,
-        }
+        Self { rows }
     }
 
     /// The corners of lane `lane`'s triangle (the mesh's own values, copied).
@@ -67,20 +62,20 @@ impl TriPack {
     }
 }
 
-/// Packs the leaves of a mesh: `count` triangles from `first` take `count.div_ceil(4)`
-/// consecutive packs; returns the index of the first.
-pub(super) fn push_leaf(
-    packs: &mut Vec<TriPack>,
-    tris: &[Triangle],
-    first: u32,
-    count: u32,
-) -> u32 {
-    let index = packs.len() as u32;
-    let leaf = &tris[first as usize..(first + count) as usize];
-    for (k, chunk) in leaf.chunks(4).enumerate() {
-        packs.push(TriPack::new(chunk, first + 4 * k as u32));
-    }
-    index
+/// The packs of a mesh's triangles (in leaf order), made on all cores.
+#[must_use]
+pub fn packs(tris: &[Triangle]) -> Vec<TriPack> {
+    use rayon::prelude::*;
+    tris.par_chunks(4).map(TriPack::new).collect()
+}
+
+/// The lanes of pack `p` that the leaf of `count` triangles from `first` covers.
+#[inline(always)]
+#[must_use]
+pub fn leaf_lanes(p: u32, first: u32, count: u32) -> u32 {
+    let lo = first.max(4 * p) - 4 * p;
+    let hi = (first + count).min(4 * p + 4) - 4 * p;
+    ((1u32 << hi) - 1) & !((1u32 << lo) - 1)
 }
 
 /// A ray prepared for pack tests: [`WatertightRay::lanes`].
@@ -105,8 +100,8 @@ impl PackRay {
     }
 }
 
-/// The pack test lane by lane, in portable code: bit `i` set when lane `i` holds a
-/// triangle that the edge step of the scalar test does not reject. Its operations are the
+/// The pack test lane by lane, in portable code: bit `i` set when the edge step of the
+/// scalar test does not reject lane `i`'s triangle. Its operations are the
 /// scalar test's: `p - origin` per component, `x + sx * z`, [`edge`], and its sign rule
 /// (rejected when no edge function is 0 and they have both signs).
 #[inline(always)]
@@ -131,7 +126,7 @@ pub fn candidates(p: &TriPack, r: &PackRay) -> u32 {
             !zero && (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0);
         mask |= u32::from(!reject) << lane;
     }
-    mask & p.lanes
+    mask
 }
 
 #[cfg(test)]
@@ -193,11 +188,7 @@ mod tests {
         let (mut kept, mut rejected, mut hits) = (0, 0, 0);
         for scale in [1e-30f32, 1e-12, 1.0, 3e4, 1e12] {
             let tris = triangles(&mut rng, scale);
-            let packs: Vec<TriPack> = tris
-                .chunks(4)
-                .enumerate()
-                .map(|(k, c)| TriPack::new(c, 4 * k as u32))
-                .collect();
+            let packs = packs(&tris);
             for target in targets(&tris, &mut rng) {
                 for _ in 0..4 {
                     let origin = target + point(&mut rng, 4.0 * scale);
@@ -207,15 +198,14 @@ mod tests {
                     let ray = Ray::new(origin, dir);
                     let w = WatertightRay::new(&ray);
                     let r = PackRay::new(&w);
-                    for p in &packs {
+                    for (k, p) in packs.iter().enumerate() {
                         let lanes = candidates(p, &r);
                         if let Some(avx2) = crate::accel::simd8::candidates_avx2(p, &r) {
                             assert_eq!(avx2, lanes, "scale {scale}, ray {ray:?}");
                         }
-                        assert_eq!(lanes & !p.lanes, 0, "an empty lane is a candidate");
-                        for lane in 0..p.lanes.count_ones() as usize {
+                        for lane in 0..(tris.len() - 4 * k).min(4) {
                             let (a, b, c) = p.corners(lane);
-                            let t = &tris[(p.first as usize) + lane];
+                            let t = &tris[4 * k + lane];
                             assert_eq!((a, b, c), (t.a, t.b, t.c));
                             let hit =
                                 intersect_watertight_prepared(a, b, c, &w, 0.0, f32::INFINITY);
@@ -238,14 +228,18 @@ mod tests {
     }
 
     #[test]
-    fn leaves_take_whole_packs() {
+    fn a_leaf_covers_its_lanes_of_its_packs() {
+        assert_eq!(leaf_lanes(0, 0, 4), 0b1111);
+        assert_eq!(leaf_lanes(0, 1, 2), 0b0110);
+        assert_eq!(leaf_lanes(0, 3, 3), 0b1000);
+        assert_eq!(leaf_lanes(1, 3, 3), 0b0011);
+        assert_eq!(leaf_lanes(2, 3, 9), 0b1111);
+        assert_eq!(leaf_lanes(3, 3, 9), 0b0000);
         let t = Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y);
-        let tris = vec![t; 11];
-        let mut packs = Vec::new();
-        assert_eq!(push_leaf(&mut packs, &tris, 0, 1), 0);
-        assert_eq!(push_leaf(&mut packs, &tris, 1, 9), 1);
-        assert_eq!(push_leaf(&mut packs, &tris, 10, 1), 4);
-        let firsts: Vec<(u32, u32)> = packs.iter().map(|p| (p.first, p.lanes)).collect();
-        assert_eq!(firsts, [(0, 1), (1, 15), (5, 15), (9, 1), (10, 1)]);
+        let u = Triangle::new(Vec3::ZERO, Vec3::Y, Vec3::Z);
+        let p = packs(&[t, t, t, t, u]);
+        assert_eq!(p.len(), 2);
+        assert_eq!(p[1].corners(0), (u.a, u.b, u.c));
+        assert_eq!(p[1].corners(1), (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO));
     }
 }
