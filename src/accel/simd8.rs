@@ -278,12 +278,18 @@ fn avx2_corner(
     c: usize,
 ) -> (std::arch::x86_64::__m128, std::arch::x86_64::__m128) {
     use std::arch::x86_64::{_mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_set1_ps, _mm_sub_ps};
-    // SAFETY: as in `PackTest for Avx2`, its only caller.
+    debug_assert!(c < 3 && r.row(c, 0) < 9 && r.row(c, 1) < 9 && r.row(c, 2) < 9);
+    // SAFETY: as in `PackTest for Avx2`, its only caller (with `c` below 3). `r.row`
+    // is below 9 (`PackRay` keeps its rows private and makes them so), so each load reads
+    // the four f32 of one of the pack's nine rows.
     unsafe {
-        let row = |axis: usize| _mm_loadu_ps(p.rows[3 * c + r.k[axis]].as_ptr());
-        let x = _mm_sub_ps(row(0), _mm_set1_ps(r.o[0]));
-        let y = _mm_sub_ps(row(1), _mm_set1_ps(r.o[1]));
-        let z = _mm_sub_ps(row(2), _mm_set1_ps(r.o[2]));
+        let rows = p.rows.as_ptr();
+        let x = _mm_loadu_ps(rows.add(r.row(c, 0)).cast::<f32>());
+        let y = _mm_loadu_ps(rows.add(r.row(c, 1)).cast::<f32>());
+        let z = _mm_loadu_ps(rows.add(r.row(c, 2)).cast::<f32>());
+        let x = _mm_sub_ps(x, _mm_set1_ps(r.o[0]));
+        let y = _mm_sub_ps(y, _mm_set1_ps(r.o[1]));
+        let z = _mm_sub_ps(z, _mm_set1_ps(r.o[2]));
         (
             _mm_add_ps(x, _mm_mul_ps(_mm_set1_ps(r.sx), z)),
             _mm_add_ps(y, _mm_mul_ps(_mm_set1_ps(r.sy), z)),

@@ -78,11 +78,14 @@ pub fn leaf_lanes(p: u32, first: u32, count: u32) -> u32 {
     ((1u32 << hi) - 1) & !((1u32 << lo) - 1)
 }
 
-/// A ray prepared for pack tests: [`WatertightRay::lanes`].
+/// A ray prepared for pack tests: [`WatertightRay::lanes`], with the permutation turned
+/// into the pack rows each corner's x, y and z come from.
 #[derive(Debug, Clone, Copy)]
 pub struct PackRay {
-    /// The rows of a corner that become its x, y and z.
-    pub(super) k: [usize; 3],
+    /// `rows[3 * c + j]`: the row of corner `c`'s coordinate that becomes its `j`-th
+    /// (x, y, z). Private, so that every value is below 9, as [`Self::new`] makes them
+    /// (the AVX2 test relies on it for its loads).
+    rows: [usize; 9],
     /// The origin's components in that order.
     pub(super) o: [f32; 3],
     /// The shears of x and y by z.
@@ -96,7 +99,21 @@ impl PackRay {
     #[must_use]
     pub fn new(w: &WatertightRay) -> Self {
         let (k, o, sx, sy) = w.lanes();
-        Self { k, o, sx, sy }
+        let mut rows = [0; 9];
+        for c in 0..3 {
+            for j in 0..3 {
+                // `k` is a permutation of 0..3.
+                rows[3 * c + j] = 3 * c + k[j].min(2);
+            }
+        }
+        Self { rows, o, sx, sy }
+    }
+
+    /// The row of corner `c`'s coordinate that becomes its `j`-th: always below 9.
+    #[inline(always)]
+    #[must_use]
+    pub fn row(&self, c: usize, j: usize) -> usize {
+        self.rows[3 * c + j]
     }
 }
 
@@ -110,9 +127,9 @@ pub fn candidates(p: &TriPack, r: &PackRay) -> u32 {
     let mut mask = 0;
     for lane in 0..4 {
         let corner = |c: usize| {
-            let x = p.rows[3 * c + r.k[0]][lane] - r.o[0];
-            let y = p.rows[3 * c + r.k[1]][lane] - r.o[1];
-            let z = p.rows[3 * c + r.k[2]][lane] - r.o[2];
+            let x = p.rows[r.row(c, 0)][lane] - r.o[0];
+            let y = p.rows[r.row(c, 1)][lane] - r.o[1];
+            let z = p.rows[r.row(c, 2)][lane] - r.o[2];
             (x + r.sx * z, y + r.sy * z)
         };
         let (p0x, p0y) = corner(0);
