@@ -164,6 +164,8 @@ impl Accel {
                     );
                     stats.meshes.push((i, s));
                     stats.eight_wide_nodes += wide.len();
+                    // The binary tree's memory is given back before the packs take theirs.
+                    drop(bvh);
                     let wide = mesh_tree::MeshBvh::new(wide, &mesh.triangles);
                     stats.triangle_packs += wide.pack_count();
                     mesh_bvhs[i] = Some(wide);
