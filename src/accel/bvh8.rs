@@ -5,6 +5,10 @@
 //! (chosen at run time, [`super::simd8`]), two SSE instructions each where it does not.
 //! Both give the same bits, so an image does not depend on the machine.
 //!
+//! Two collapses: [`Bvh8::from_binary`] opens the largest child until a node has eight
+//! (the spheres' tree), [`Bvh8::from_binary_filled`] chooses by surface area which binary
+//! nodes become wide nodes, which fills them (the meshes' trees, [`super::mesh_tree`]).
+//!
 //! Like [`super::bvh4`], the tree is derived from the binary tree of record and visits the
 //! same leaves: a triangle a ray hits lies in boxes the ray enters (the box test is
 //! conservative), so the nearest hit is the one testing every triangle finds.
