@@ -346,6 +346,29 @@ impl Bvh8 {
     }
 }
 
+/// Leaf access for the sphere tree ([`super::sphere_tree`], the `spheres` engineer's
+/// lines): its leaves refer to packs of four spheres, and its shadow cache re-tests one
+/// remembered leaf with the walk's own box test.
+impl Bvh8 {
+    /// Replaces each leaf child's first item with `f(node, lane, first, count)`.
+    pub(crate) fn remap_leaves(&mut self, mut f: impl FnMut(u32, usize, u32, u16) -> u32) {
+        for (i, n) in self.nodes.iter_mut().enumerate() {
+            for lane in 0..8 {
+                if !matches!(n.count[lane], 0 | EMPTY) {
+                    n.child[lane] = f(i as u32, lane, n.child[lane], n.count[lane]);
+                }
+            }
+        }
+    }
+
+    /// Node `i` and its child `lane` as `(first, count)`, if that child is a leaf.
+    pub(crate) fn leaf_at(&self, i: u32, lane: usize) -> Option<(&Node8, u32, u16)> {
+        let n = self.nodes.get(i as usize)?;
+        let count = *n.count.get(lane)?;
+        (!matches!(count, 0 | EMPTY)).then_some((n, n.child[lane], count))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

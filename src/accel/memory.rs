@@ -18,7 +18,7 @@ impl Accel {
             + self.stats.eight_wide_nodes * size_of::<Node8>()
             + self.spheres.pack_count() * size_of::<SpherePack>()
             + self.spheres.object_slots() * index
-            + self.spheres.leaf_pack_slots() * index
+            + self.spheres.slot_count() * index
             + self.triangles.items.len() * size_of::<Triangle>()
             + self.triangles.objects.len() * index
             + (self.meshes.items.len() + self.meshes.objects.len()) * index

@@ -176,7 +176,7 @@ impl Accel {
         };
         let sphere_count = spheres.len();
         let (spheres, s) = sphere_tree::SphereTree::build(spheres, method);
-        layer("spheres", sphere_count, s, spheres.len());
+        layer("spheres", sphere_count, s, 0);
         stats.eight_wide_nodes += spheres.eight_wide_len();
         let (triangles, s) = Layer::build(triangles, Triangle::bounds, method);
         layer("triangles", triangles.items.len(), s, triangles.bvh.len());

@@ -1,172 +1,55 @@
-//! The sphere layer: every sphere of the scene in packs of four ([`SpherePack`]), under two
-//! collapses of the binary BVH the builder made.
+//! The sphere layer: every sphere of the scene in packs of four ([`SpherePack`]), under an
+//! eight-wide collapse ([`Bvh8`], whose box test is AVX2 where the processor has it,
+//! [`super::simd8`]) of the binary BVH the builder made. A leaf of the wide tree refers to
+//! its packs directly: `(first pack, sphere count)`.
 //!
-//! Nearest hits walk the eight-wide collapse ([`Bvh8`], whose box test is AVX2 where the
-//! processor has it, [`super::simd8`]); its leaves are runs of spheres, mapped to their
-//! packs by `leaf_pack`. It visits leaves nearest box first, and every leaf whose box the
-//! ray enters before the nearest hit so far, so the sphere found is the nearest (a tie of
-//! two spheres at the very same distance goes to the one tested last; no golden image,
-//! reference or numerics test has one whose winner changed against the four-wide walk).
+//! Nearest hits visit leaves nearest box first, and every leaf whose box the ray enters
+//! before the nearest hit so far, so the sphere found is the nearest (a tie of two spheres
+//! at the very same distance goes to the one tested last).
 //!
-//! Shadow rays walk the four-wide collapse (as [`super::bvh4`] collapses the mesh trees),
-//! written for spheres: a leaf's packs are tested inside the loop, children in slot order,
-//! and a cache of the last blocking leaf whose proof needs the leaf's box in its node.
+//! Shadow rays take the children of a node in slot order and stop at the first blocker,
+//! after trying the leaf that blocked the thread's last blocked shadow ray (see
+//! [`SphereTree::occluded`]).
 
-use super::bvh::{Bvh, BvhStats, DEPTH_BOUND, Node, SplitMethod};
+use super::bvh::{Bvh, BvhStats, SplitMethod};
 use super::bvh8::{self, Bvh8};
+use super::simd8::{BoxTest, Query8, Sse};
 use crate::geom::numerics::Kernel;
-use crate::geom::robust::gamma;
 use crate::geom::sphere4::{Ray4, SpherePack};
-use crate::geom::{Aabb, RayQuery, Sphere};
-use wide::f32x4;
+use crate::geom::{RayQuery, Sphere};
 
-/// Four child boxes (lane `i` is child `i`) and what each child is.
-#[derive(Debug, Clone, Copy)]
-#[repr(C, align(64))]
-pub(super) struct SphereNode {
-    min: [f32x4; 3],
-    max: [f32x4; 3],
-    /// An inner child's node index, or a leaf child's first pack.
-    child: [u32; 4],
-    /// 0 for an inner child, the number of packs for a leaf child, [`EMPTY`] for none.
-    packs: [u16; 4],
-    /// Bit `i` set when child `i` exists (box tests are masked with it, so a NaN ray
-    /// never enters an empty slot).
-    lanes: u32,
-}
-
-/// The `packs` of an unused child slot.
-const EMPTY: u16 = u16::MAX;
-
-/// The deepest a traversal stack gets: three pending children per level of a tree whose
-/// depth is at most [`DEPTH_BOUND`], and a margin.
-const STACK_SIZE: usize = 3 * DEPTH_BOUND + 4;
-
-/// A pending inner child of the any-hit walk.
-#[derive(Debug, Clone, Copy, Default)]
-struct Entry {
-    child: u32,
-}
+/// No remembered blocker, or no slot.
+const NONE: u32 = u32::MAX;
 
 /// A traversal stack, reused from ray to ray, and the leaf that blocked the thread's last
 /// blocked shadow ray.
 #[derive(Debug, Clone)]
 pub struct Stack {
-    entries: [Entry; STACK_SIZE],
-    /// That leaf as `(node, lane)`; at first none (no such node).
-    blocker: (u32, u8),
-    /// The stack of the eight-wide walk of nearest hits.
+    /// That leaf's first pack; at first none.
+    blocker: u32,
     wide: bvh8::Stack,
 }
 
 impl Default for Stack {
     fn default() -> Self {
         Self {
-            entries: [Entry::default(); STACK_SIZE],
-            blocker: (u32::MAX, 0),
+            blocker: NONE,
             wide: bvh8::Stack::default(),
         }
     }
 }
 
 /// The spheres, their packs and tree.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub(super) struct SphereTree {
-    nodes: Vec<SphereNode>,
-    /// The root as a child reference `(child, packs)`: a leaf root is a leaf of no node.
-    root: (u32, u16),
-    bounds: Aabb,
+    /// The eight-wide tree; its leaves are `(first pack, sphere count)`.
+    wide: Bvh8,
     packs: Vec<SpherePack>,
     /// The scene object of each lane of each pack (`u32::MAX` for an empty lane).
     objects: Vec<u32>,
-    /// The eight-wide collapse of the same binary tree, walked by nearest hits; its
-    /// leaves are runs of spheres, `leaf_pack[first]` the first pack of the run at `first`.
-    wide: Bvh8,
-    leaf_pack: Vec<u32>,
-}
-
-impl Default for SphereTree {
-    fn default() -> Self {
-        Self {
-            nodes: Vec::new(),
-            root: (0, EMPTY),
-            bounds: Aabb::EMPTY,
-            packs: Vec::new(),
-            objects: Vec::new(),
-            wide: Bvh8::default(),
-            leaf_pack: Vec::new(),
-        }
-    }
-}
-
-/// A ray prepared for four-wide box tests (the same bounds as [`super::bvh4`]'s).
-#[derive(Debug, Clone, Copy)]
-struct Query4 {
-    origin: [f32x4; 3],
-    inv: [f32x4; 3],
-    /// `inv` times `1 + 2 gamma(3)`, for far distances rounded up.
-    inv_far: [f32x4; 3],
-    /// `inv` times `1 - 2 gamma(3)`, for near distances rounded down.
-    inv_near: [f32x4; 3],
-    neg: [bool; 3],
-    infinite_inv: bool,
-}
-
-impl Query4 {
-    #[inline(always)]
-    fn new(q: &RayQuery) -> Self {
-        let o = q.ray.origin;
-        let i = q.inv_dir;
-        let f = i * (1.0 + 2.0 * gamma(3));
-        let n = i * (1.0 - 2.0 * gamma(3));
-        Self {
-            origin: [f32x4::splat(o.x), f32x4::splat(o.y), f32x4::splat(o.z)],
-            inv: [f32x4::splat(i.x), f32x4::splat(i.y), f32x4::splat(i.z)],
-            inv_far: [f32x4::splat(f.x), f32x4::splat(f.y), f32x4::splat(f.z)],
-            inv_near: [f32x4::splat(n.x), f32x4::splat(n.y), f32x4::splat(n.z)],
-            neg: q.dir_is_neg,
-            infinite_inv: !i.is_finite(),
-        }
-    }
-}
-
-/// Enter distances of the four children of `node` and which of them the ray enters
-/// within `[t_min, t_max]` (bit `i` for child `i`): the test of [`super::bvh4`].
-#[inline(always)]
-fn test<K: Kernel>(node: &SphereNode, q: &Query4, t_min: f32, t_max: f32) -> (f32x4, u32) {
-    let (near_inv, far_inv) = if K::NUMERICS.safe_boxes {
-        (&q.inv_near, &q.inv_far)
-    } else {
-        (&q.inv, &q.inv)
-    };
-    let pick = |axis: usize| {
-        let (lo, hi) = if q.neg[axis] {
-            (node.max[axis], node.min[axis])
-        } else {
-            (node.min[axis], node.max[axis])
-        };
-        (
-            (lo - q.origin[axis]) * near_inv[axis],
-            (hi - q.origin[axis]) * far_inv[axis],
-        )
-    };
-    let (mut nx, mut fx) = pick(0);
-    let (mut ny, mut fy) = pick(1);
-    let (mut nz, mut fz) = pick(2);
-    if K::NUMERICS.safe_boxes && q.infinite_inv {
-        // 0 * inf: a ray running inside a slab plane; that slab must not cut the interval.
-        let lo = f32x4::splat(f32::NEG_INFINITY);
-        let hi = f32x4::splat(f32::INFINITY);
-        nx = nx.is_nan().select(lo, nx);
-        ny = ny.is_nan().select(lo, ny);
-        nz = nz.is_nan().select(lo, nz);
-        fx = fx.is_nan().select(hi, fx);
-        fy = fy.is_nan().select(hi, fy);
-        fz = fz.is_nan().select(hi, fz);
-    }
-    let t0 = nx.fast_max(ny).fast_max(nz).fast_max(f32x4::splat(t_min));
-    let t1 = fx.fast_min(fy).fast_min(fz).fast_min(f32x4::splat(t_max));
-    (t0, t0.simd_le(t1).to_bitmask() & node.lanes)
+    /// For the first pack of each leaf under a wide node, where that leaf is:
+    /// `node * 8 + lane` ([`NONE`] for every other pack).
+    slot: Vec<u32>,
 }
 
 impl SphereTree {
@@ -175,105 +58,56 @@ impl SphereTree {
     pub(super) fn build(mut items: Vec<(Sphere, u32)>, method: SplitMethod) -> (Self, BvhStats) {
         let mut bvh = Bvh::build_packed(items.len(), |k| items[k].0.bounds(), method);
         let order = bvh.make_items_contiguous();
-        let stats = bvh.stats();
-        super::permute_in_place(&mut items, order);
-        let nodes2 = bvh.nodes();
-        let wide = Bvh8::from_binary(&bvh);
-        // Only runs under a wide node are looked up (a root leaf's run is at pack 0).
-        let leaf_pack = if wide.is_empty() {
+        // Three passes that only read the tree, side by side.
+        let (stats, (mut wide, ())) = rayon::join(
+            || bvh.stats(),
+            || {
+                rayon::join(
+                    || Bvh8::from_binary(&bvh),
+                    || super::permute_in_place(&mut items, order),
+                )
+            },
+        );
+        // The leaves' runs of spheres, in item order, each to its first pack.
+        let mut runs: Vec<(u32, u16)> = bvh
+            .nodes()
+            .iter()
+            .filter(|n| n.is_leaf())
+            .map(|n| (n.offset, n.count))
+            .collect();
+        runs.sort_unstable();
+        let pack_count: usize = runs.iter().map(|r| usize::from(r.1).div_ceil(4)).sum();
+        let mut packs = Vec::with_capacity(pack_count);
+        let mut objects = Vec::with_capacity(pack_count * 4);
+        let mut first_pack = Vec::with_capacity(runs.len());
+        for &(offset, count) in &runs {
+            first_pack.push(packs.len() as u32);
+            let run = &items[offset as usize..offset as usize + usize::from(count)];
+            for chunk in run.chunks(4) {
+                packs.push(SpherePack::from_fn(chunk.len(), |lane| chunk[lane].0));
+                objects.extend((0..4).map(|lane| chunk.get(lane).map_or(u32::MAX, |(_, o)| *o)));
+            }
+        }
+        let mut slot = if wide.is_empty() {
             Vec::new()
         } else {
-            vec![0; items.len()]
+            vec![NONE; pack_count]
         };
-        let mut tree = Self {
-            wide,
-            leaf_pack,
-            nodes: Vec::with_capacity(nodes2.len() / 2 + 1),
-            packs: Vec::with_capacity(items.len().div_ceil(4)),
-            objects: Vec::with_capacity(items.len().div_ceil(4) * 4),
-            ..Self::default()
-        };
-        if let Some(root) = nodes2.first() {
-            tree.bounds = root.bounds;
-            tree.root = if root.is_leaf() {
-                tree.leaf(&items, root)
-            } else {
-                (tree.collapse(nodes2, 0, &items), 0)
-            };
-        }
-        (tree, stats)
-    }
-
-    /// Packs the spheres of binary leaf `n`; returns its child reference.
-    fn leaf(&mut self, items: &[(Sphere, u32)], n: &Node) -> (u32, u16) {
-        let first = self.packs.len() as u32;
-        if let Some(slot) = self.leaf_pack.get_mut(n.offset as usize) {
-            *slot = first;
-        }
-        let run = &items[n.offset as usize..n.offset as usize + n.count as usize];
-        for chunk in run.chunks(4) {
-            let spheres: Vec<Sphere> = chunk.iter().map(|(s, _)| *s).collect();
-            self.packs.push(SpherePack::new(&spheres));
-            self.objects
-                .extend((0..4).map(|lane| chunk.get(lane).map_or(u32::MAX, |(_, o)| *o)));
-        }
-        (first, n.count.div_ceil(4))
-    }
-
-    /// Builds the wide node for binary inner node `i` (the collapse of [`super::bvh4`]:
-    /// the largest inner child is opened until there are four); returns its index.
-    fn collapse(&mut self, nodes2: &[Node], i: usize, items: &[(Sphere, u32)]) -> u32 {
-        let mut kids = [i + 1, nodes2[i].offset as usize, 0, 0];
-        let mut len = 2;
-        while len < 4 {
-            let mut open = None;
-            let mut largest = f32::NEG_INFINITY;
-            for (k, &c) in kids[..len].iter().enumerate() {
-                let area = nodes2[c].bounds.surface_area();
-                if !nodes2[c].is_leaf() && area > largest {
-                    largest = area;
-                    open = Some(k);
-                }
-            }
-            let Some(k) = open else { break };
-            let c = kids[k];
-            kids.copy_within(k + 1..len, k + 2);
-            kids[k] = c + 1;
-            kids[k + 1] = nodes2[c].offset as usize;
-            len += 1;
-        }
-        let index = self.nodes.len();
-        self.nodes.push(SphereNode {
-            min: [f32x4::splat(f32::INFINITY); 3],
-            max: [f32x4::splat(f32::NEG_INFINITY); 3],
-            child: [0; 4],
-            packs: [EMPTY; 4],
-            lanes: 0,
+        wide.remap_leaves(|node, lane, first, _| {
+            let k = runs.partition_point(|r| r.0 < first);
+            debug_assert_eq!(runs[k].0, first);
+            let pack = first_pack[k];
+            slot[pack as usize] = node * 8 + lane as u32;
+            pack
         });
-        let mut min = [[f32::INFINITY; 4]; 3];
-        let mut max = [[f32::NEG_INFINITY; 4]; 3];
-        let mut child = [0u32; 4];
-        let mut packs = [EMPTY; 4];
-        for (lane, &c) in kids[..len].iter().enumerate() {
-            let n = nodes2[c];
-            for axis in 0..3 {
-                min[axis][lane] = n.bounds.min[axis];
-                max[axis][lane] = n.bounds.max[axis];
-            }
-            (child[lane], packs[lane]) = if n.is_leaf() {
-                self.leaf(items, &n)
-            } else {
-                (self.collapse(nodes2, c, items), 0)
-            };
-        }
-        self.nodes[index] = SphereNode {
-            min: min.map(f32x4::from),
-            max: max.map(f32x4::from),
-            child,
+        // A root leaf (no wide node) is the run at item 0, whose first pack is 0.
+        let tree = Self {
+            wide,
             packs,
-            lanes: (1u32 << len) - 1,
+            objects,
+            slot,
         };
-        index as u32
+        (tree, stats)
     }
 
     /// Whether the scene has no spheres.
@@ -281,24 +115,19 @@ impl SphereTree {
         self.packs.is_empty()
     }
 
-    /// The number of wide nodes.
-    pub(super) fn len(&self) -> usize {
-        self.nodes.len()
-    }
-
     /// The packs (for the memory count).
     pub(super) fn pack_count(&self) -> usize {
         self.packs.len()
     }
 
-    /// The number of eight-wide nodes (the walk of nearest hits).
+    /// The number of eight-wide nodes.
     pub(super) fn eight_wide_len(&self) -> usize {
         self.wide.len()
     }
 
-    /// The first packs of the runs under eight-wide nodes (for the memory count).
-    pub(super) fn leaf_pack_slots(&self) -> usize {
-        self.leaf_pack.len()
+    /// The leaf slots of the packs (for the memory count).
+    pub(super) fn slot_count(&self) -> usize {
+        self.slot.len()
     }
 
     /// The lanes' objects (for the memory count).
@@ -341,14 +170,11 @@ impl SphereTree {
         t_min: f32,
         t_max: f32,
     ) -> Option<(f32, u32)> {
-        const NONE: u32 = u32::MAX;
         let r4 = Ray4::new(&q.ray);
         let mut hit = NONE;
         let leaf = |first: u32, count: u32, t_max: f32| {
             let before = hit;
             let mut t = t_max;
-            // A root leaf (no wide node) is the run at 0, whose first pack is 0.
-            let first = self.leaf_pack.get(first as usize).copied().unwrap_or(0);
             self.leaf_nearest::<K>(first, count.div_ceil(4), &r4, t_min, &mut t, &mut hit);
             (hit != before).then_some(t)
         };
@@ -359,18 +185,17 @@ impl SphereTree {
     }
 
     /// Whether some sphere blocks `ray` in `[t_min, t_max]`: stops at the first found.
-    /// Any blocker will do, so children are taken in slot order, unsorted: a node's leaves
-    /// are tested at once, its inner children kept for later (sorting them nearest first
-    /// cost more than it saved on many-spheres' shadow rays).
+    /// Any blocker will do, so children are taken in slot order, unsorted.
     ///
     /// First, with the robust kernel, the leaf that blocked this thread's last blocked
     /// shadow ray is tried (a shadow cache: neighbouring points' shadow rays tend to meet
     /// the same spheres). The answer is the walk's, whatever is remembered: the leaf is
-    /// tested exactly as the walk tests it, its box in its node and then its packs, and a
-    /// ray that enters a box by that test enters every box around it by the same test
-    /// (each rounded step is monotonic in the box's corners, and a node's box contains
-    /// its children's), so the walk would reach that leaf too, or stop earlier. The
-    /// naive kernel's box test (a NaN slab is not healed) has no such order, so it walks.
+    /// tested exactly as the walk tests it, its box in its node by the walk's box test and
+    /// then its packs, and a ray that enters a box by that test enters every box around it
+    /// by the same test (each rounded step is monotonic in the box's corners, and a node's
+    /// box contains its children's: they are the boxes of the binary tree), so the walk
+    /// would reach that leaf too, or stop earlier. The naive kernel's box test (a NaN slab
+    /// is not healed) has no such order, so it walks.
     #[inline]
     pub(super) fn occluded<K: Kernel>(
         &self,
@@ -379,63 +204,39 @@ impl SphereTree {
         t_min: f32,
         t_max: f32,
     ) -> bool {
-        let (root, root_packs) = self.root;
-        if root_packs == EMPTY {
-            return false;
-        }
         let r4 = Ray4::new(&q.ray);
-        let blocks = |first: u32, packs: u32| {
-            self.packs[first as usize..(first + packs) as usize]
+        let blocks = |first: u32, count: u32| {
+            self.packs[first as usize..(first + count.div_ceil(4)) as usize]
                 .iter()
                 .any(|p| K::sphere_pack(p, &r4, t_min, t_max).1 != 0)
         };
-        if root_packs > 0 {
-            return K::aabb(&self.bounds, q, t_min, t_max) && blocks(root, root_packs.into());
-        }
-        let q4 = Query4::new(q);
         let cache = K::NUMERICS.safe_boxes;
         if cache {
-            // A remembered slot of another tree (a scratch reused across scenes) is
-            // still a leaf test of this one, or no leaf, and then skipped.
-            let (node, lane) = (stack.blocker.0, usize::from(stack.blocker.1));
-            if let Some(n) = self.nodes.get(node as usize)
-                && !matches!(n.packs[lane], 0 | EMPTY)
-                && test::<K>(n, &q4, t_min, t_max).1 >> lane & 1 == 1
-                && blocks(n.child[lane], n.packs[lane].into())
+            // A remembered pack of another tree (a scratch reused across scenes) is
+            // still a leaf of this one, or none, and then skipped.
+            if let Some(&slot) = self.slot.get(stack.blocker as usize)
+                && let Some((n, first, count)) = self.wide.leaf_at(slot / 8, (slot % 8) as usize)
+                && first == stack.blocker
+                && Sse::test(n, &Query8::new::<K>(q), t_min, t_max).1 >> (slot % 8) & 1 == 1
+                && blocks(first, count.into())
             {
                 return true;
             }
         }
-        let entries = &mut stack.entries;
-        let mut top = 0usize;
-        let mut node = root;
-        loop {
-            let n = &self.nodes[node as usize];
-            let (_, mut mask) = test::<K>(n, &q4, t_min, t_max);
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                match n.packs[lane] {
-                    0 => {
-                        entries[top].child = n.child[lane];
-                        top += 1;
-                    }
-                    packs => {
-                        if blocks(n.child[lane], packs.into()) {
-                            if cache {
-                                stack.blocker = (node, lane as u8);
-                            }
-                            return true;
-                        }
-                    }
+        let mut blocker = NONE;
+        let found = self
+            .wide
+            .any_hit::<K>(q, &mut stack.wide, t_min, t_max, |first, count| {
+                let b = blocks(first, count);
+                if b {
+                    blocker = first;
                 }
-            }
-            if top == 0 {
-                return false;
-            }
-            top -= 1;
-            node = entries[top].child;
+                b
+            });
+        if cache && found {
+            stack.blocker = blocker;
         }
+        found
     }
 }
 
@@ -471,7 +272,7 @@ mod tests {
     /// Shadow rays from a grid of points under the cloud toward a light above it, in
     /// scan order, so neighbours share blockers: the remembered leaf answers many of them,
     /// and every answer is brute force's and a fresh walk's.
-    fn shadow_rays_agree<K: Kernel>(method: SplitMethod) -> (usize, usize, (u32, u8)) {
+    fn shadow_rays_agree<K: Kernel>(method: SplitMethod) -> (usize, usize, u32) {
         let mut rng = Rng::seeded(0x5eed_0f5a_d0e5);
         let spheres = cloud(&mut rng, 3000);
         let (tree, _) = SphereTree::build(spheres.clone(), method);
@@ -542,6 +343,76 @@ mod tests {
             let got = small_tree.occluded::<Robust>(&q, &mut stack, 1e-4, to.length());
             assert_eq!(got, nearest(&small, &ray, to.length()).is_some(), "ray {k}");
         }
+    }
+
+    /// Trees of every small size (a root leaf, part-filled nodes) and leaves of more than
+    /// four spheres (coincident spheres no split can separate: several packs per leaf),
+    /// with both kernels: nearest hits (distance and object) and shadow rays, remembered
+    /// blocker or not, are brute force's.
+    #[test]
+    fn small_trees_and_big_leaves_agree_with_brute_force() {
+        let mut rng = Rng::seeded(0xb16_1eaf);
+        for n in [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 33, 100, 257] {
+            let mut spheres = cloud(&mut rng, n);
+            if n >= 16 {
+                // A stack of identical spheres, then a few more at one other point.
+                let s = Sphere::new(Vec3::new(1.0, 2.0, 3.0), 0.5);
+                spheres.extend((0..n as u32 / 2).map(|i| (s, n as u32 + i)));
+                let s = Sphere::new(Vec3::new(-4.0, 1.0, -2.0), 0.3);
+                spheres.extend((0..7).map(|i| (s, 2 * n as u32 + i)));
+            }
+            for method in [SplitMethod::Sah, SplitMethod::Spec] {
+                let (tree, stats) = SphereTree::build(spheres.clone(), method);
+                assert_eq!(stats.items, spheres.len());
+                if n >= 16 {
+                    assert!(stats.largest_leaf > 4, "{n}, {method:?}: {stats:?}");
+                }
+                let mut stack = Stack::default();
+                for k in 0..400 {
+                    let o = Vec3::new(rng.f32() * 30.0 - 15.0, 8.0, rng.f32() * 30.0 - 15.0);
+                    let (target, _) = spheres[k % spheres.len()];
+                    let aim = target.center() + Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5;
+                    let ray = Ray::new(o, (aim - o).normalize());
+                    let q = RayQuery::new(ray);
+                    let t_max = if k % 3 == 0 {
+                        f32::INFINITY
+                    } else {
+                        rng.f32() * 25.0
+                    };
+                    let expect = spheres
+                        .iter()
+                        .filter_map(|(s, o)| s.intersect(&ray, 1e-4, t_max).map(|t| (t, *o)))
+                        .min_by(|a, b| a.0.total_cmp(&b.0));
+                    let got = tree.intersect::<Robust>(&q, &mut stack, 1e-4, t_max);
+                    assert_eq!(got.map(|h| h.0), expect.map(|h| h.0), "{n}, ray {k}");
+                    if let (Some(g), Some(e)) = (got, expect) {
+                        let (s, _) = spheres.iter().find(|(_, o)| *o == g.1).unwrap();
+                        assert_eq!(s.intersect(&ray, 1e-4, t_max), Some(e.0), "{n}, ray {k}");
+                    }
+                    let naive = tree.intersect::<Naive>(&q, &mut stack, 1e-4, t_max);
+                    let expect_naive = spheres
+                        .iter()
+                        .filter_map(|(s, _)| s.intersect_naive(&ray, 1e-4, t_max))
+                        .min_by(f32::total_cmp);
+                    assert_eq!(naive.map(|h| h.0), expect_naive, "{n}, naive ray {k}");
+                    let blocked = tree.occluded::<Robust>(&q, &mut stack, 1e-4, t_max);
+                    let fresh = tree.occluded::<Robust>(&q, &mut Stack::default(), 1e-4, t_max);
+                    assert_eq!(blocked, expect.is_some(), "{n}, shadow ray {k}");
+                    assert_eq!(fresh, blocked, "{n}, shadow ray {k}");
+                    let naive = tree.occluded::<Naive>(&q, &mut stack, 1e-4, t_max);
+                    assert_eq!(naive, expect_naive.is_some(), "{n}, naive shadow ray {k}");
+                }
+            }
+        }
+        let (empty, _) = SphereTree::build(Vec::new(), SplitMethod::Sah);
+        let q = RayQuery::new(Ray::new(Vec3::ZERO, Vec3::Z));
+        let mut stack = Stack::default();
+        assert!(empty.is_empty());
+        assert_eq!(
+            empty.intersect::<Robust>(&q, &mut stack, 0.0, f32::INFINITY),
+            None
+        );
+        assert!(!empty.occluded::<Robust>(&q, &mut stack, 0.0, f32::INFINITY));
     }
 
     #[test]

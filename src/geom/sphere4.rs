@@ -55,13 +55,21 @@ impl SpherePack {
     /// If `spheres` is empty or holds more than four.
     #[must_use]
     pub fn new(spheres: &[Sphere]) -> Self {
-        assert!(
-            (1..=4).contains(&spheres.len()),
-            "a pack holds one to four spheres"
-        );
+        Self::from_fn(spheres.len(), |lane| spheres[lane])
+    }
+
+    /// A pack of the `n` spheres `sphere(0)`, ..., `sphere(n - 1)` (one to four).
+    ///
+    /// # Panics
+    /// If `n` is not one to four.
+    #[inline]
+    #[must_use]
+    pub fn from_fn(n: usize, sphere: impl Fn(usize) -> Sphere) -> Self {
+        assert!((1..=4).contains(&n), "a pack holds one to four spheres");
         let mut c = [[f32::NAN; 4]; 3];
         let mut r = [1f32; 4];
-        for (lane, s) in spheres.iter().enumerate() {
+        for lane in 0..n {
+            let s = sphere(lane);
             let center = s.center();
             c[0][lane] = center.x;
             c[1][lane] = center.y;
