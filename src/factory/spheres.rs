@@ -173,7 +173,7 @@ fn parse_lines(
                     "line ends here",
                 ));
             };
-            *v = w.parse().map_err(|_| {
+            *v = parse_number(w).ok_or_else(|| {
                 fail(
                     col_of(w),
                     w.chars().count(),
@@ -198,7 +198,7 @@ fn parse_lines(
                 "line ends here",
             ));
         };
-        let index: usize = w.parse().map_err(|_| {
+        let index = parse_index(w).ok_or_else(|| {
             fail(
                 col_of(w),
                 w.chars().count(),
@@ -234,6 +234,58 @@ fn parse_lines(
         out.push((sphere, shader));
     }
     Ok(out)
+}
+
+/// `w` as Rust's `f64` parser reads it (the nearest `f64`, ties to even).
+///
+/// The common form, an optional sign and at most 19 digits with an optional point among
+/// them, is read directly: the digits as an integer `m` below 2^53 and `k` digits after
+/// the point (k <= 22) make `m` and `10^k` exact `f64`s, so the one rounding of `m / 10^k`
+/// is the nearest `f64` to the decimal (Clinger's fast path, which the standard parser
+/// takes too). Everything else (exponents, `inf`, long mantissas) goes to the standard
+/// parser.
+#[inline]
+fn parse_number(w: &str) -> Option<f64> {
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let b = w.as_bytes();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let (mut m, mut count, mut point) = (0u64, 0usize, None);
+    for (i, &c) in digits.iter().enumerate() {
+        match c {
+            b'0'..=b'9' if count < 19 => {
+                m = m * 10 + u64::from(c - b'0');
+                count += 1;
+            }
+            b'.' if point.is_none() => point = Some(i),
+            _ => return w.parse().ok(),
+        }
+    }
+    if count == 0 || m > 1 << 53 {
+        return w.parse().ok();
+    }
+    let after = point.map_or(0, |p| digits.len() - 1 - p);
+    let v = if after == 0 {
+        m as f64
+    } else {
+        m as f64 / POW10[after]
+    };
+    Some(if negative { -v } else { v })
+}
+
+/// `w` as a shader index (what `usize`'s parser accepts).
+#[inline]
+fn parse_index(w: &str) -> Option<usize> {
+    match w.as_bytes() {
+        [c @ b'0'..=b'9'] => Some(usize::from(c - b'0')),
+        _ => w.parse().ok(),
+    }
 }
 
 #[cfg(test)]
@@ -326,6 +378,103 @@ mod tests {
         let e = parse(Path::new("s.txt"), &broken, &ids(), DVec3::ZERO).unwrap_err();
         let loc = e.location.unwrap();
         assert_eq!((loc.line, loc.column), (early, 5));
+    }
+
+    /// The direct reading of plain decimals is the standard parser's, bit for bit, at
+    /// every length, sign and point position, and at the edges of its fast path (19
+    /// digits, 2^53, 22 digits after the point); anything else is the standard parser's
+    /// answer, errors included.
+    #[test]
+    fn numbers_read_as_the_standard_parser_reads_them() {
+        let check = |w: &str| {
+            let std = w.parse::<f64>().ok();
+            assert_eq!(
+                parse_number(w).map(f64::to_bits),
+                std.map(f64::to_bits),
+                "`{w}`"
+            );
+        };
+        let mut rng = crate::rng::Rng::seeded(0xdec1_4a1);
+        for _ in 0..200_000 {
+            let len = 1 + (rng.f32() * 20.0) as usize;
+            let mut w: String = (0..len)
+                .map(|_| char::from(b'0' + (rng.f32() * 10.0) as u8 % 10))
+                .collect();
+            let point = (rng.f32() * (len + 2) as f32) as usize;
+            if point <= len {
+                w.insert(point, '.');
+            }
+            match (rng.f32() * 3.0) as u32 {
+                0 => w.insert(0, '-'),
+                1 => w.insert(0, '+'),
+                _ => {}
+            }
+            check(&w);
+        }
+        for w in [
+            "0",
+            "-0",
+            "+0",
+            "-0.000000",
+            "0.",
+            ".0",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.5",
+            "-2.666117",
+            "9007199254740992",
+            "9007199254740993",
+            "9007199254740993.0",
+            "900719925474099.3",
+            "9999999999999999999",
+            "99999999999999999999",
+            "1234567890123456789.",
+            "0.0000000000000000000001",
+            "0.00000000000000000000001",
+            "1e5",
+            "1E-3",
+            "inf",
+            "-inf",
+            "NaN",
+            "nan",
+            "1..2",
+            "1.2.3",
+            "--1",
+            "+-1",
+            "1-",
+            "0x10",
+            "1_0",
+            " 1",
+            "1 ",
+            "١",
+            "3.4028236e38",
+            "1.7976931348623157e308",
+            "0.1",
+            "0.2",
+            "0.3",
+            "123456.789012",
+            "-9.999999",
+            "5.000000",
+        ] {
+            check(w);
+        }
+        for w in [
+            "0",
+            "3",
+            "9",
+            "10",
+            "007",
+            "+1",
+            "-1",
+            "",
+            "x",
+            "1.0",
+            "99999999999999999999999",
+        ] {
+            assert_eq!(parse_index(w), w.parse().ok(), "`{w}`");
+        }
     }
 
     #[test]
