@@ -878,69 +878,68 @@ impl Builder<'_> {
     fn warn_beyond_f32(&mut self, camera: &Camera, objects: &[(Object, ScenePath)]) {
         let eye = camera.position().as_dvec3();
         let limit = f64::from(f32::MAX).sqrt();
+        let far_of = |object: &Object| {
+            if let Shape::Plane(p) = &object.shape {
+                // A plane is infinite: what counts is how far it passes from the eye.
+                Some((p.normal().as_dvec3().dot(eye) - f64::from(p.distance())).abs())
+            } else {
+                let b = object.shape.bounds();
+                (!b.is_empty()).then(|| {
+                    corners(&b)
+                        .iter()
+                        .map(|p| (p.as_dvec3() - eye).length())
+                        .fold(0.0, f64::max)
+                })
+            }
+        };
         let mut warned: Option<&ScenePath> = None;
-        for (object, path) in objects {
+        for i in flagged(objects, |(o, _)| far_of(o).is_some_and(|far| far > limit)) {
+            let (object, path) = &objects[i];
             if warned == Some(path) {
                 continue;
             }
-            let far = if let Shape::Plane(p) = &object.shape {
-                // A plane is infinite: what counts is how far it passes from the eye.
-                (p.normal().as_dvec3().dot(eye) - f64::from(p.distance())).abs()
-            } else {
-                let b = object.shape.bounds();
-                if b.is_empty() {
-                    continue;
-                }
-                corners(&b)
-                    .iter()
-                    .map(|p| (p.as_dvec3() - eye).length())
-                    .fold(0.0, f64::max)
-            };
-            if far > limit {
-                warned = Some(path);
-                self.findings.push(
-                    warning_at(
-                        Warning::BeyondF32Range,
-                        path.clone(),
-                        format!(
-                            "{} reaches {far:.1e} from the camera, beyond the {limit:.1e} up to \
+            let far = far_of(object).unwrap_or(0.0);
+            warned = Some(path);
+            self.findings.push(
+                warning_at(
+                    Warning::BeyondF32Range,
+                    path.clone(),
+                    format!(
+                        "{} reaches {far:.1e} from the camera, beyond the {limit:.1e} up to \
                              which single precision can square distances: it may render wrong \
                              or not at all",
-                            object.shape.kind_name()
-                        ),
-                    )
-                    .with_label("too far from the camera for f32")
-                    .with_help(
-                        "scale the scene down: ronray renders any scale up to that size alike",
+                        object.shape.kind_name()
                     ),
-                );
-            }
+                )
+                .with_label("too far from the camera for f32")
+                .with_help("scale the scene down: ronray renders any scale up to that size alike"),
+            );
         }
     }
 
     fn warn_behind_camera(&mut self, camera: &Camera, objects: &[(Object, ScenePath)]) {
         let eye = camera.position();
         let forward = camera.forward();
-        for (object, path) in objects {
+        let behind = flagged(objects, |(object, _)| {
             let b = object.shape.bounds();
-            if !b.is_finite() || b.is_empty() {
-                continue;
-            }
-            let behind = corners(&b).iter().all(|&p| (p - eye).dot(forward) < 0.0);
-            if behind {
-                self.findings.push(
-                    warning_at(
-                        Warning::BehindCamera,
-                        path.clone(),
-                        format!(
-                            "{} lies entirely behind the camera and cannot be seen",
-                            object.shape.kind_name()
-                        ),
-                    )
-                    .with_label("behind the camera")
-                    .with_help("check its position, or the camera's position and look_at"),
-                );
-            }
+            b.is_finite()
+                && !b.is_empty()
+                && corners(&b).iter().all(|&p| (p - eye).dot(forward) < 0.0)
+        });
+        for i in behind {
+            let (object, path) = &objects[i];
+            self.findings.push(
+                warning_at(
+                    Warning::BehindCamera,
+                    path.clone(),
+                    format!(
+                        "{} lies entirely behind the camera and cannot be seen",
+                        object.shape.kind_name()
+                    ),
+                )
+                .with_label("behind the camera")
+                .with_help("check its position, or the camera's position and look_at"),
+            );
         }
     }
 
@@ -948,14 +947,18 @@ impl Builder<'_> {
     /// inside), unless its shader refracts: then the camera looks out through it.
     fn warn_camera_inside(&mut self, camera: &Camera, objects: &[(Object, ScenePath)]) {
         let eye = camera.position();
-        for (object, path) in objects {
+        let table = &self.table;
+        let around = flagged(objects, |(object, _)| {
             let Shape::Sphere(s) = &object.shape else {
-                continue;
+                return false;
             };
             // The tracer's own test (render/tracer.rs), so the warning and the picture agree.
             let inside = (eye - s.center()).length() < s.radius();
-            if inside && self.table.needs(object.shader).refractions == 0 {
-                let f = warning_at(
+            inside && table.needs(object.shader).refractions == 0
+        });
+        for i in around {
+            let path = &objects[i].1;
+            let f = warning_at(
                     Warning::CameraInside,
                     ScenePath::root().field("camera").field("position"),
                     format!(
@@ -966,8 +969,7 @@ impl Builder<'_> {
                 .with_label(format!("inside `{path}`"))
                 .with_related_path(path.clone(), "the sphere around the camera".to_string())
                 .with_help("move the camera out of the sphere, or give the sphere a Dielectric shader to look out through it");
-                self.findings.push(f);
-            }
+            self.findings.push(f);
         }
     }
 
@@ -977,24 +979,23 @@ impl Builder<'_> {
         objects: &[(Object, ScenePath)],
     ) {
         for (light, lpath) in lights {
-            for (object, opath) in objects {
-                let inside = light_inside(light, &object.shape);
-                if inside {
-                    let kind = object.shape.kind_name();
-                    let mut f = warning_at(Warning::LightInside,
-                        lpath.field(match light {
-                            Light::Point(_) => "position",
-                            Light::Sphere(_) => "center",
-                            Light::Rect(_) => "corner",
-                        }),
-                        format!(
-                            "light is inside the closed {kind} `{opath}`: it lights nothing outside it"
-                        ),
-                    )
-                    .with_label(format!("inside `{opath}`"));
-                    f = f.with_related_path(opath.clone(), format!("the {kind} around the light"));
-                    self.findings.push(f);
-                }
+            for i in flagged(objects, |(object, _)| light_inside(light, &object.shape)) {
+                let (object, opath) = &objects[i];
+                let kind = object.shape.kind_name();
+                let mut f = warning_at(
+                    Warning::LightInside,
+                    lpath.field(match light {
+                        Light::Point(_) => "position",
+                        Light::Sphere(_) => "center",
+                        Light::Rect(_) => "corner",
+                    }),
+                    format!(
+                        "light is inside the closed {kind} `{opath}`: it lights nothing outside it"
+                    ),
+                )
+                .with_label(format!("inside `{opath}`"));
+                f = f.with_related_path(opath.clone(), format!("the {kind} around the light"));
+                self.findings.push(f);
             }
         }
     }
@@ -1070,6 +1071,26 @@ impl MeshCounts {
             first_degenerate: import.first_degenerate.clone(),
         }
     }
+}
+
+/// The indices of the objects for which `pred` holds, in order: looked for on every core
+/// when there are many (a list of 100,000 spheres is 100,000 objects).
+fn flagged(
+    objects: &[(Object, ScenePath)],
+    pred: impl Fn(&(Object, ScenePath)) -> bool + Sync,
+) -> Vec<usize> {
+    use rayon::prelude::*;
+    const SERIAL: usize = 4096;
+    if objects.len() <= SERIAL {
+        return (0..objects.len()).filter(|&i| pred(&objects[i])).collect();
+    }
+    objects
+        .par_iter()
+        .with_min_len(SERIAL)
+        .enumerate()
+        .filter(|(_, o)| pred(o))
+        .map(|(i, _)| i)
+        .collect()
 }
 
 fn corners(b: &Aabb) -> [Vec3; 8] {
