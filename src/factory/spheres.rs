@@ -91,17 +91,31 @@ pub fn parse(
     use rayon::prelude::*;
     // Runs of whole lines parsed on every core; the runs keep the file's order, so the
     // spheres come out in it and the first bad line of the file is the one reported.
+    // Each run is read as if it began the file; a run's error is then moved down by the
+    // lines of the runs before it, which all were read whole.
     let chunks = line_runs(text);
     if chunks.len() == 1 {
-        return parse_lines(path, text, 0, shaders, origin);
+        return parse_lines(path, text, 0, shaders, origin).map(|(spheres, _)| spheres);
     }
     let parts: Vec<_> = chunks
         .par_iter()
-        .map(|&(first_line, run)| parse_lines(path, run, first_line, shaders, origin))
+        .map(|&run| parse_lines(path, run, 0, shaders, origin))
         .collect();
     let mut out = Vec::with_capacity(text.len() / 40);
+    let mut lines_before = 0;
     for part in parts {
-        out.extend(part?);
+        match part {
+            Ok((spheres, lines)) => {
+                out.extend(spheres);
+                lines_before += lines;
+            }
+            Err(mut e) => {
+                if let Some(at) = e.location.as_mut() {
+                    at.line += lines_before;
+                }
+                return Err(e);
+            }
+        }
     }
     Ok(out)
 }
@@ -109,37 +123,39 @@ pub fn parse(
 /// Below this size a sphere list is parsed on one thread.
 const PARALLEL_BYTES: usize = 1 << 18;
 
-/// `text` cut into runs of whole lines, a few per thread: (lines before the run, run).
-fn line_runs(text: &str) -> Vec<(usize, &str)> {
+/// `text` cut into runs of whole lines, a few per thread (every run but the last ends
+/// with a line break).
+fn line_runs(text: &str) -> Vec<&str> {
     if text.len() < PARALLEL_BYTES {
-        return vec![(0, text)];
+        return vec![text];
     }
     let target = text.len() / (4 * rayon::current_num_threads()) + 1;
     let bytes = text.as_bytes();
-    let (mut runs, mut start, mut lines) = (Vec::new(), 0, 0);
+    let (mut runs, mut start) = (Vec::new(), 0);
     while start < text.len() {
         let mut end = (start + target).min(text.len());
         while end < text.len() && bytes[end - 1] != b'\n' {
             end += 1;
         }
-        let run = &text[start..end];
-        runs.push((lines, run));
-        lines += run.bytes().filter(|&b| b == b'\n').count();
+        runs.push(&text[start..end]);
         start = end;
     }
     runs
 }
 
-/// Parses the lines of `text`, the first of which is line `lines_before + 1` of the file.
+/// Parses the lines of `text`, the first of which is line `lines_before + 1` of the file;
+/// returns the spheres and the number of lines.
 fn parse_lines(
     path: &Path,
     text: &str,
     lines_before: usize,
     shaders: &[ShaderId],
     origin: DVec3,
-) -> Result<Vec<(Sphere, ShaderId)>, Diagnostic> {
+) -> Result<(Vec<(Sphere, ShaderId)>, usize), Diagnostic> {
     let mut out = Vec::with_capacity(text.len() / 40);
+    let mut lines = 0;
     for (i, line) in (lines_before..).zip(text.lines()) {
+        lines += 1;
         let trimmed = line.trim_start();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
@@ -233,7 +249,7 @@ fn parse_lines(
         })?;
         out.push((sphere, shader));
     }
-    Ok(out)
+    Ok((out, lines))
 }
 
 /// `w` as Rust's `f64` parser reads it (the nearest `f64`, ties to even).
@@ -353,31 +369,46 @@ mod tests {
         }
         let runs = line_runs(&text);
         assert!(runs.len() > 1, "the test must cover several runs");
-        let joined: String = runs.iter().map(|r| r.1).collect();
+        let joined: String = runs.concat();
         assert_eq!(joined, text, "runs cover the text exactly once, in order");
-        let one_pass = parse_lines(Path::new("s.txt"), &text, 0, &ids(), DVec3::ZERO).unwrap();
+        let (one_pass, lines) =
+            parse_lines(Path::new("s.txt"), &text, 0, &ids(), DVec3::ZERO).unwrap();
+        assert_eq!(lines, text.lines().count());
         let in_runs = parse(Path::new("s.txt"), &text, &ids(), DVec3::ZERO).unwrap();
         assert_eq!(in_runs, one_pass);
         assert!(in_runs.len() > 10_000);
         // Break a line in the middle of the second run and one near the end: the earlier
         // is reported, with its line number in the whole file.
         let lines: Vec<&str> = text.lines().collect();
-        let early = runs[1].0 + runs[1].1.lines().count() / 2;
+        let early = runs[0].lines().count() + runs[1].lines().count() / 2;
         let late = lines.len() - 3;
-        let broken: String = lines
-            .iter()
-            .enumerate()
-            .map(|(i, l)| {
-                if i + 1 == early || i + 1 == late {
-                    "1 2 x 4 0\n".to_owned()
-                } else {
-                    format!("{l}\n")
-                }
-            })
-            .collect();
-        let e = parse(Path::new("s.txt"), &broken, &ids(), DVec3::ZERO).unwrap_err();
-        let loc = e.location.unwrap();
-        assert_eq!((loc.line, loc.column), (early, 5));
+        let broken = |bad: &[usize]| -> String {
+            lines
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    if bad.contains(&(i + 1)) {
+                        "1 2 x 4 0\n".to_owned()
+                    } else {
+                        format!("{l}\n")
+                    }
+                })
+                .collect()
+        };
+        let located = |bad: &[usize]| {
+            let e = parse(Path::new("s.txt"), &broken(bad), &ids(), DVec3::ZERO).unwrap_err();
+            let loc = e.location.unwrap();
+            (loc.line, loc.column, loc.line_text)
+        };
+        assert_eq!(located(&[early, late]), (early, 5, "1 2 x 4 0".into()));
+        // The last run's line, counted through every run before it; and the first line
+        // of a run.
+        assert_eq!(located(&[late]), (late, 5, "1 2 x 4 0".into()));
+        let second_start = runs[0].lines().count() + 1;
+        assert_eq!(
+            located(&[second_start]),
+            (second_start, 5, "1 2 x 4 0".into())
+        );
     }
 
     /// The direct reading of plain decimals is the standard parser's, bit for bit, at
