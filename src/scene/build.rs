@@ -892,8 +892,21 @@ impl Builder<'_> {
                 })
             }
         };
+        // Without a square root first: a part within half the limit on every corner
+        // (squared, in f64) is near, whatever the rounding of the roots.
+        let surely_near = |object: &Object| {
+            let b = object.shape.bounds();
+            !matches!(object.shape, Shape::Plane(_))
+                && !b.is_empty()
+                && corners(&b)
+                    .iter()
+                    .all(|p| (p.as_dvec3() - eye).length_squared() <= 0.25 * limit * limit)
+        };
         let mut warned: Option<&ScenePath> = None;
-        for i in flagged(objects, |(o, _)| far_of(o).is_some_and(|far| far > limit)) {
+        let far = flagged(objects, |(o, _)| {
+            !surely_near(o) && far_of(o).is_some_and(|far| far > limit)
+        });
+        for i in far {
             let (object, path) = &objects[i];
             if warned == Some(path) {
                 continue;
@@ -1005,6 +1018,14 @@ impl Builder<'_> {
 /// sphere light's whole ball (in a mesh: its centre and six poles); a rectangle's corners
 /// and centre. Exact for spheres and convex meshes, an estimate for other meshes.
 fn light_inside(light: &Light, shape: &Shape) -> bool {
+    // The common cases without gathering points (a list of spheres asks once per sphere).
+    match (light, shape) {
+        (_, Shape::Plane(_) | Shape::Triangle(_)) => return false,
+        (Light::Point(p), Shape::Sphere(s)) => {
+            return (p.position - s.center()).length() < s.radius();
+        }
+        _ => {}
+    }
     let (points, margin): (Vec<Vec3>, f32) = match light {
         Light::Point(p) => (vec![p.position], 0.0),
         Light::Sphere(l) if matches!(shape, Shape::Sphere(_)) => (vec![l.center], l.radius),
