@@ -12,11 +12,12 @@
 //! [`SphereTree::occluded`]).
 
 use super::bvh::{Bvh, BvhStats, SplitMethod};
+use super::bvh8::Node8;
 use super::bvh8::{self, Bvh8};
-use super::simd8::{BoxTest, Query8, Sse};
 use crate::geom::numerics::Kernel;
+use crate::geom::robust::gamma;
 use crate::geom::sphere4::{Ray4, SpherePack};
-use crate::geom::{RayQuery, Sphere};
+use crate::geom::{Aabb, RayQuery, Sphere};
 
 /// No remembered blocker, or no slot.
 const NONE: u32 = u32::MAX;
@@ -50,6 +51,56 @@ pub(super) struct SphereTree {
     /// For the first pack of each leaf under a wide node, where that leaf is:
     /// `node * 8 + lane` ([`NONE`] for every other pack).
     slot: Vec<u32>,
+    /// A tree that is one leaf (a few spheres): their number and box, tested without the
+    /// wide tree's dispatch (scenes of a few spheres trace millions of shadow rays).
+    root_leaf: Option<(u32, Aabb)>,
+}
+
+/// Whether the ray enters the box of child `lane` of `n` within `[t_min, t_max]`: the
+/// eight-lane test of the walk ([`super::simd8`]: `Sse` and `Avx2`, which agree to the bit)
+/// for one lane, operation for operation: the same reciprocals rounded outwards, the same
+/// NaN replacement, `max`/`min` as the instructions compute them (`a > b ? a : b`,
+/// `a < b ? a : b`) in the same order, an ordered `<=`. A test checks it against `Sse`.
+#[inline(always)]
+fn lane_enters<K: Kernel>(n: &Node8, lane: usize, q: &RayQuery, t_min: f32, t_max: f32) -> bool {
+    let max = |a: f32, b: f32| if a > b { a } else { b };
+    let min = |a: f32, b: f32| if a < b { a } else { b };
+    let i = q.inv_dir;
+    let (inv_near, inv_far) = if K::NUMERICS.safe_boxes {
+        (i * (1.0 - 2.0 * gamma(3)), i * (1.0 + 2.0 * gamma(3)))
+    } else {
+        (i, i)
+    };
+    let fix_nan = K::NUMERICS.safe_boxes && !i.is_finite();
+    let slab = |axis: usize| {
+        let (lo, hi) = (n.bounds[axis][lane], n.bounds[3 + axis][lane]);
+        let (lo, hi) = if q.dir_is_neg[axis] {
+            (hi, lo)
+        } else {
+            (lo, hi)
+        };
+        let o = q.ray.origin[axis];
+        let near = (lo - o) * inv_near[axis];
+        let far = (hi - o) * inv_far[axis];
+        if fix_nan {
+            (
+                if near.is_nan() {
+                    f32::NEG_INFINITY
+                } else {
+                    near
+                },
+                if far.is_nan() { f32::INFINITY } else { far },
+            )
+        } else {
+            (near, far)
+        }
+    };
+    let (nx, fx) = slab(0);
+    let (ny, fy) = slab(1);
+    let (nz, fz) = slab(2);
+    let t0 = max(max(max(nx, ny), nz), t_min);
+    let t1 = min(min(min(fx, fy), fz), t_max);
+    t0 <= t1 && n.lanes >> lane & 1 == 1
 }
 
 impl SphereTree {
@@ -101,11 +152,16 @@ impl SphereTree {
             pack
         });
         // A root leaf (no wide node) is the run at item 0, whose first pack is 0.
+        let root_leaf = match bvh.nodes().first() {
+            Some(root) if root.is_leaf() => Some((u32::from(root.count), root.bounds)),
+            _ => None,
+        };
         let tree = Self {
             wide,
             packs,
             objects,
             slot,
+            root_leaf,
         };
         (tree, stats)
     }
@@ -178,9 +234,22 @@ impl SphereTree {
             self.leaf_nearest::<K>(first, count.div_ceil(4), &r4, t_min, &mut t, &mut hit);
             (hit != before).then_some(t)
         };
-        let t = self
-            .wide
-            .intersect::<K>(q, &mut stack.wide, t_min, t_max, leaf);
+        let t = match &self.root_leaf {
+            // What the wide tree does with a root leaf.
+            Some((count, bounds)) => {
+                let mut leaf = leaf;
+                if K::aabb(bounds, q, t_min, t_max)
+                    && let Some(t) = leaf(0, *count, t_max)
+                {
+                    t
+                } else {
+                    t_max
+                }
+            }
+            None => self
+                .wide
+                .intersect::<K>(q, &mut stack.wide, t_min, t_max, leaf),
+        };
         (hit != NONE).then(|| (t, self.objects[hit as usize]))
     }
 
@@ -210,6 +279,29 @@ impl SphereTree {
                 .iter()
                 .any(|p| K::sphere_pack(p, &r4, t_min, t_max).1 != 0)
         };
+        if let Some((count, bounds)) = &self.root_leaf {
+            // What the wide tree does with a root leaf.
+            return K::aabb(bounds, q, t_min, t_max) && blocks(0, *count);
+        }
+        self.occluded_walk::<K>(q, &r4, stack, t_min, t_max)
+    }
+
+    /// [`Self::occluded`] below a wide root: the remembered leaf, then the walk. Out of
+    /// line, so that the shading loop of a scene with a few spheres stays small.
+    #[inline(never)]
+    fn occluded_walk<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        r4: &Ray4,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+    ) -> bool {
+        let blocks = |first: u32, count: u32| {
+            self.packs[first as usize..(first + count.div_ceil(4)) as usize]
+                .iter()
+                .any(|p| K::sphere_pack(p, r4, t_min, t_max).1 != 0)
+        };
         let cache = K::NUMERICS.safe_boxes;
         if cache {
             // A remembered pack of another tree (a scratch reused across scenes) is
@@ -217,7 +309,7 @@ impl SphereTree {
             if let Some(&slot) = self.slot.get(stack.blocker as usize)
                 && let Some((n, first, count)) = self.wide.leaf_at(slot / 8, (slot % 8) as usize)
                 && first == stack.blocker
-                && Sse::test(n, &Query8::new::<K>(q), t_min, t_max).1 >> (slot % 8) & 1 == 1
+                && lane_enters::<K>(n, (slot % 8) as usize, q, t_min, t_max)
                 && blocks(first, count.into())
             {
                 return true;
@@ -413,6 +505,57 @@ mod tests {
             None
         );
         assert!(!empty.occluded::<Robust>(&q, &mut stack, 0.0, f32::INFINITY));
+    }
+
+    /// The one-lane box test of the shadow cache is the walk's eight-lane test, lane for
+    /// lane, bit for bit: rays in every direction, along the axes (infinite reciprocals)
+    /// and inside the slab planes of boxes (0 * inf), both kernels.
+    #[test]
+    fn the_cache_box_test_is_the_walks() {
+        use super::super::simd8::{BoxTest, Query8, Sse};
+        let mut rng = Rng::seeded(0x0b0c_5e5);
+        let spheres = cloud(&mut rng, 2000);
+        let (tree, _) = SphereTree::build(spheres.clone(), SplitMethod::Sah);
+        let nodes = tree.wide.len() as u32;
+        fn check<K: Kernel>(tree: &SphereTree, nodes: u32, q: &RayQuery, t_max: f32) {
+            let q8 = Query8::new::<K>(q);
+            for node in 0..nodes {
+                let n =
+                    tree.wide.leaf_at(node, 0).map(|l| l.0).or_else(|| {
+                        (1..8).find_map(|lane| tree.wide.leaf_at(node, lane).map(|l| l.0))
+                    });
+                let Some(n) = n else { continue };
+                let mask = Sse::test(n, &q8, 1e-4, t_max).1;
+                for lane in 0..8 {
+                    assert_eq!(
+                        lane_enters::<K>(n, lane, q, 1e-4, t_max),
+                        mask >> lane & 1 == 1,
+                        "node {node}, lane {lane}, {:?}",
+                        q.ray
+                    );
+                }
+            }
+        }
+        for k in 0..600 {
+            let (s, _) = spheres[k % spheres.len()];
+            let c = s.center();
+            let (o, d) = match k % 4 {
+                0 => {
+                    let o = Vec3::new(rng.f32() * 30.0 - 15.0, 9.0, rng.f32() * 30.0 - 15.0);
+                    (o, (c - o).normalize())
+                }
+                // Along an axis, from a box corner's plane or a sphere's centre.
+                1 => (Vec3::new(c.x, c.y, -20.0), Vec3::Z),
+                // In the plane of a box's side (some leaf box has this sphere's side).
+                2 => (Vec3::new(s.bounds().max.x, -5.0, c.z), Vec3::Y),
+                _ => (Vec3::new(30.0, s.bounds().min.y, c.z), -Vec3::X),
+            };
+            let q = RayQuery::new(Ray::new(o, d));
+            for t_max in [f32::INFINITY, 12.0] {
+                check::<Robust>(&tree, nodes, &q, t_max);
+                check::<Naive>(&tree, nodes, &q, t_max);
+            }
+        }
     }
 
     #[test]
