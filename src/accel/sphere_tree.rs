@@ -443,7 +443,7 @@ mod tests {
     /// blocker or not, are brute force's.
     #[test]
     fn small_trees_and_big_leaves_agree_with_brute_force() {
-        let mut rng = Rng::seeded(0xb16_1eaf);
+        let mut rng = Rng::seeded(0x0b16_1eaf);
         for n in [1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 33, 100, 257] {
             let mut spheres = cloud(&mut rng, n);
             if n >= 16 {
@@ -513,7 +513,7 @@ mod tests {
     #[test]
     fn the_cache_box_test_is_the_walks() {
         use super::super::simd8::{BoxTest, Query8, Sse};
-        let mut rng = Rng::seeded(0x0b0c_5e5);
+        let mut rng = Rng::seeded(0x00b0_c5e5);
         let spheres = cloud(&mut rng, 2000);
         let (tree, _) = SphereTree::build(spheres.clone(), SplitMethod::Sah);
         let nodes = tree.wide.len() as u32;

@@ -425,7 +425,7 @@ mod tests {
                 "`{w}`"
             );
         };
-        let mut rng = crate::rng::Rng::seeded(0xdec1_4a1);
+        let mut rng = crate::rng::Rng::seeded(0x0dec_14a1);
         for _ in 0..200_000 {
             let len = 1 + (rng.f32() * 20.0) as usize;
             let mut w: String = (0..len)
