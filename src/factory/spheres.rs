@@ -91,17 +91,31 @@ pub fn parse(
     use rayon::prelude::*;
     // Runs of whole lines parsed on every core; the runs keep the file's order, so the
     // spheres come out in it and the first bad line of the file is the one reported.
+    // Each run is read as if it began the file; a run's error is then moved down by the
+    // lines of the runs before it, which all were read whole.
     let chunks = line_runs(text);
     if chunks.len() == 1 {
-        return parse_lines(path, text, 0, shaders, origin);
+        return parse_lines(path, text, 0, shaders, origin).map(|(spheres, _)| spheres);
     }
     let parts: Vec<_> = chunks
         .par_iter()
-        .map(|&(first_line, run)| parse_lines(path, run, first_line, shaders, origin))
+        .map(|&run| parse_lines(path, run, 0, shaders, origin))
         .collect();
     let mut out = Vec::with_capacity(text.len() / 40);
+    let mut lines_before = 0;
     for part in parts {
-        out.extend(part?);
+        match part {
+            Ok((spheres, lines)) => {
+                out.extend(spheres);
+                lines_before += lines;
+            }
+            Err(mut e) => {
+                if let Some(at) = e.location.as_mut() {
+                    at.line += lines_before;
+                }
+                return Err(e);
+            }
+        }
     }
     Ok(out)
 }
@@ -109,37 +123,39 @@ pub fn parse(
 /// Below this size a sphere list is parsed on one thread.
 const PARALLEL_BYTES: usize = 1 << 18;
 
-/// `text` cut into runs of whole lines, a few per thread: (lines before the run, run).
-fn line_runs(text: &str) -> Vec<(usize, &str)> {
+/// `text` cut into runs of whole lines, a few per thread (every run but the last ends
+/// with a line break).
+fn line_runs(text: &str) -> Vec<&str> {
     if text.len() < PARALLEL_BYTES {
-        return vec![(0, text)];
+        return vec![text];
     }
     let target = text.len() / (4 * rayon::current_num_threads()) + 1;
     let bytes = text.as_bytes();
-    let (mut runs, mut start, mut lines) = (Vec::new(), 0, 0);
+    let (mut runs, mut start) = (Vec::new(), 0);
     while start < text.len() {
         let mut end = (start + target).min(text.len());
         while end < text.len() && bytes[end - 1] != b'\n' {
             end += 1;
         }
-        let run = &text[start..end];
-        runs.push((lines, run));
-        lines += run.bytes().filter(|&b| b == b'\n').count();
+        runs.push(&text[start..end]);
         start = end;
     }
     runs
 }
 
-/// Parses the lines of `text`, the first of which is line `lines_before + 1` of the file.
+/// Parses the lines of `text`, the first of which is line `lines_before + 1` of the file;
+/// returns the spheres and the number of lines.
 fn parse_lines(
     path: &Path,
     text: &str,
     lines_before: usize,
     shaders: &[ShaderId],
     origin: DVec3,
-) -> Result<Vec<(Sphere, ShaderId)>, Diagnostic> {
+) -> Result<(Vec<(Sphere, ShaderId)>, usize), Diagnostic> {
     let mut out = Vec::with_capacity(text.len() / 40);
+    let mut lines = 0;
     for (i, line) in (lines_before..).zip(text.lines()) {
+        lines += 1;
         let trimmed = line.trim_start();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             continue;
@@ -173,7 +189,7 @@ fn parse_lines(
                     "line ends here",
                 ));
             };
-            *v = w.parse().map_err(|_| {
+            *v = parse_number(w).ok_or_else(|| {
                 fail(
                     col_of(w),
                     w.chars().count(),
@@ -198,7 +214,7 @@ fn parse_lines(
                 "line ends here",
             ));
         };
-        let index: usize = w.parse().map_err(|_| {
+        let index = parse_index(w).ok_or_else(|| {
             fail(
                 col_of(w),
                 w.chars().count(),
@@ -233,7 +249,59 @@ fn parse_lines(
         })?;
         out.push((sphere, shader));
     }
-    Ok(out)
+    Ok((out, lines))
+}
+
+/// `w` as Rust's `f64` parser reads it (the nearest `f64`, ties to even).
+///
+/// The common form, an optional sign and at most 19 digits with an optional point among
+/// them, is read directly: the digits as an integer `m` below 2^53 and `k` digits after
+/// the point (k <= 22) make `m` and `10^k` exact `f64`s, so the one rounding of `m / 10^k`
+/// is the nearest `f64` to the decimal (Clinger's fast path, which the standard parser
+/// takes too). Everything else (exponents, `inf`, long mantissas) goes to the standard
+/// parser.
+#[inline]
+fn parse_number(w: &str) -> Option<f64> {
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
+    let b = w.as_bytes();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let (mut m, mut count, mut point) = (0u64, 0usize, None);
+    for (i, &c) in digits.iter().enumerate() {
+        match c {
+            b'0'..=b'9' if count < 19 => {
+                m = m * 10 + u64::from(c - b'0');
+                count += 1;
+            }
+            b'.' if point.is_none() => point = Some(i),
+            _ => return w.parse().ok(),
+        }
+    }
+    if count == 0 || m > 1 << 53 {
+        return w.parse().ok();
+    }
+    let after = point.map_or(0, |p| digits.len() - 1 - p);
+    let v = if after == 0 {
+        m as f64
+    } else {
+        m as f64 / POW10[after]
+    };
+    Some(if negative { -v } else { v })
+}
+
+/// `w` as a shader index (what `usize`'s parser accepts).
+#[inline]
+fn parse_index(w: &str) -> Option<usize> {
+    match w.as_bytes() {
+        [c @ b'0'..=b'9'] => Some(usize::from(c - b'0')),
+        _ => w.parse().ok(),
+    }
 }
 
 #[cfg(test)]
@@ -301,31 +369,143 @@ mod tests {
         }
         let runs = line_runs(&text);
         assert!(runs.len() > 1, "the test must cover several runs");
-        let joined: String = runs.iter().map(|r| r.1).collect();
+        let joined: String = runs.concat();
         assert_eq!(joined, text, "runs cover the text exactly once, in order");
-        let one_pass = parse_lines(Path::new("s.txt"), &text, 0, &ids(), DVec3::ZERO).unwrap();
+        let (one_pass, lines) =
+            parse_lines(Path::new("s.txt"), &text, 0, &ids(), DVec3::ZERO).unwrap();
+        assert_eq!(lines, text.lines().count());
         let in_runs = parse(Path::new("s.txt"), &text, &ids(), DVec3::ZERO).unwrap();
         assert_eq!(in_runs, one_pass);
         assert!(in_runs.len() > 10_000);
         // Break a line in the middle of the second run and one near the end: the earlier
         // is reported, with its line number in the whole file.
         let lines: Vec<&str> = text.lines().collect();
-        let early = runs[1].0 + runs[1].1.lines().count() / 2;
+        let early = runs[0].lines().count() + runs[1].lines().count() / 2;
         let late = lines.len() - 3;
-        let broken: String = lines
-            .iter()
-            .enumerate()
-            .map(|(i, l)| {
-                if i + 1 == early || i + 1 == late {
-                    "1 2 x 4 0\n".to_owned()
-                } else {
-                    format!("{l}\n")
-                }
-            })
-            .collect();
-        let e = parse(Path::new("s.txt"), &broken, &ids(), DVec3::ZERO).unwrap_err();
-        let loc = e.location.unwrap();
-        assert_eq!((loc.line, loc.column), (early, 5));
+        let broken = |bad: &[usize]| -> String {
+            lines
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    if bad.contains(&(i + 1)) {
+                        "1 2 x 4 0\n".to_owned()
+                    } else {
+                        format!("{l}\n")
+                    }
+                })
+                .collect()
+        };
+        let located = |bad: &[usize]| {
+            let e = parse(Path::new("s.txt"), &broken(bad), &ids(), DVec3::ZERO).unwrap_err();
+            let loc = e.location.unwrap();
+            (loc.line, loc.column, loc.line_text)
+        };
+        assert_eq!(located(&[early, late]), (early, 5, "1 2 x 4 0".into()));
+        // The last run's line, counted through every run before it; and the first line
+        // of a run.
+        assert_eq!(located(&[late]), (late, 5, "1 2 x 4 0".into()));
+        let second_start = runs[0].lines().count() + 1;
+        assert_eq!(
+            located(&[second_start]),
+            (second_start, 5, "1 2 x 4 0".into())
+        );
+    }
+
+    /// The direct reading of plain decimals is the standard parser's, bit for bit, at
+    /// every length, sign and point position, and at the edges of its fast path (19
+    /// digits, 2^53, 22 digits after the point); anything else is the standard parser's
+    /// answer, errors included.
+    #[test]
+    fn numbers_read_as_the_standard_parser_reads_them() {
+        let check = |w: &str| {
+            let std = w.parse::<f64>().ok();
+            assert_eq!(
+                parse_number(w).map(f64::to_bits),
+                std.map(f64::to_bits),
+                "`{w}`"
+            );
+        };
+        let mut rng = crate::rng::Rng::seeded(0x0dec_14a1);
+        for _ in 0..200_000 {
+            let len = 1 + (rng.f32() * 20.0) as usize;
+            let mut w: String = (0..len)
+                .map(|_| char::from(b'0' + (rng.f32() * 10.0) as u8 % 10))
+                .collect();
+            let point = (rng.f32() * (len + 2) as f32) as usize;
+            if point <= len {
+                w.insert(point, '.');
+            }
+            match (rng.f32() * 3.0) as u32 {
+                0 => w.insert(0, '-'),
+                1 => w.insert(0, '+'),
+                _ => {}
+            }
+            check(&w);
+        }
+        for w in [
+            "0",
+            "-0",
+            "+0",
+            "-0.000000",
+            "0.",
+            ".0",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.5",
+            "-2.666117",
+            "9007199254740992",
+            "9007199254740993",
+            "9007199254740993.0",
+            "900719925474099.3",
+            "9999999999999999999",
+            "99999999999999999999",
+            "1234567890123456789.",
+            "0.0000000000000000000001",
+            "0.00000000000000000000001",
+            "1e5",
+            "1E-3",
+            "inf",
+            "-inf",
+            "NaN",
+            "nan",
+            "1..2",
+            "1.2.3",
+            "--1",
+            "+-1",
+            "1-",
+            "0x10",
+            "1_0",
+            " 1",
+            "1 ",
+            "١",
+            "3.4028236e38",
+            "1.7976931348623157e308",
+            "0.1",
+            "0.2",
+            "0.3",
+            "123456.789012",
+            "-9.999999",
+            "5.000000",
+        ] {
+            check(w);
+        }
+        for w in [
+            "0",
+            "3",
+            "9",
+            "10",
+            "007",
+            "+1",
+            "-1",
+            "",
+            "x",
+            "1.0",
+            "99999999999999999999999",
+        ] {
+            assert_eq!(parse_index(w), w.parse().ok(), "`{w}`");
+        }
     }
 
     #[test]
