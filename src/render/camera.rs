@@ -151,8 +151,33 @@ impl Camera {
     #[inline]
     #[must_use]
     pub fn ray(&self, x: f32, y: f32) -> Ray {
-        let offset = self.corner + self.across * x + self.down * y;
-        Ray::new(self.position, offset.normalize())
+        self.ray_through(self.film_column(x), self.film_row(y))
+    }
+
+    /// The part of the film offset of [`Camera::ray`] that depends on `x` alone:
+    /// `corner + across * x`, the first sum of the offset's left-to-right evaluation, so
+    /// it can be computed once per column.
+    #[inline]
+    #[must_use]
+    pub fn film_column(&self, x: f32) -> Vec3 {
+        self.corner + self.across * x
+    }
+
+    /// The part of the film offset of [`Camera::ray`] that depends on `y` alone:
+    /// `down * y`, computed once per row.
+    #[inline]
+    #[must_use]
+    pub fn film_row(&self, y: f32) -> Vec3 {
+        self.down * y
+    }
+
+    /// The ray through the film offset `column + row` ([`Camera::film_column`] of x,
+    /// [`Camera::film_row`] of y): exactly [`Camera::ray`]`(x, y)`, bit for bit, since
+    /// the offset is summed in the same order.
+    #[inline]
+    #[must_use]
+    pub fn ray_through(&self, column: Vec3, row: Vec3) -> Ray {
+        Ray::new(self.position, (column + row).normalize())
     }
 
     /// The ray through `(x, y)` as ronray generated it before issue 10: the film point in
@@ -207,6 +232,68 @@ mod tests {
             r.dir
         );
         assert_eq!(r.origin, Vec3::new(0.0, 4.0, -10.0));
+    }
+
+    /// The film offset as `ray` computed it before it was split into column and row
+    /// parts: the reference the split must match bit for bit.
+    fn unsplit(c: &Camera, x: f32, y: f32) -> Ray {
+        let offset = c.corner + c.across * x + c.down * y;
+        Ray::new(c.position, offset.normalize())
+    }
+
+    #[test]
+    fn split_rays_are_the_unsplit_formula_bit_for_bit() {
+        let cams = [
+            demo(),
+            Camera::new(
+                Vec3::new(3.0, 8.0, 24.0),
+                Vec3::new(0.0, 4.3, 0.0),
+                Vec3::Y,
+                1.0,
+                0.840_796_77,
+                0.630_597_6,
+                Handedness::Right,
+            ),
+            Camera::new(
+                Vec3::new(1e7, -3e6, 2.5e6),
+                Vec3::new(1e7 + 1.0, -3e6 + 0.3, 2.5e6 - 7.0),
+                Vec3::new(0.1, 1.0, -0.2),
+                1e-3,
+                7e-4,
+                3e-3,
+                Handedness::Left,
+            ),
+        ];
+        // Pixel centres and corners of odd-sized images, and points past the film.
+        let mut points = Vec::new();
+        for (w, h) in [(1u32, 1u32), (7, 5), (1023, 769)] {
+            for px in (0..w).step_by(1 + w as usize / 97) {
+                for py in (0..h).step_by(1 + h as usize / 89) {
+                    points.push(((px as f32 + 0.5) / w as f32, (py as f32 + 0.5) / h as f32));
+                    points.push(((px as f32 - 0.5) / w as f32, py as f32 / h as f32));
+                }
+            }
+        }
+        points.extend([(-1.0, 2.0), (1.5, -0.25), (0.0, 1.0), (1.0, 0.0)]);
+        for c in &cams {
+            for &(x, y) in &points {
+                let (a, b) = (c.ray(x, y), unsplit(c, x, y));
+                assert_eq!(
+                    a.origin.to_array().map(f32::to_bits),
+                    b.origin.to_array().map(f32::to_bits)
+                );
+                assert_eq!(
+                    a.dir.to_array().map(f32::to_bits),
+                    b.dir.to_array().map(f32::to_bits),
+                    "at ({x}, {y})"
+                );
+                let parts = c.ray_through(c.film_column(x), c.film_row(y));
+                assert_eq!(
+                    parts.dir.to_array().map(f32::to_bits),
+                    b.dir.to_array().map(f32::to_bits)
+                );
+            }
+        }
     }
 
     #[test]

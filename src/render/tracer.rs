@@ -67,6 +67,12 @@ pub struct Tracer<'a, K: Kernel, E: Effects = All> {
     ray_depth: u32,
     /// The refractive sphere the camera is inside, if any.
     eye_inside: Option<u32>,
+    /// With one fixed sample per pixel and no adaptive sampling: the film offset's
+    /// column part ([`super::Camera::film_column`]) of every column of the image and its
+    /// row part of every row, so a pixel's camera ray costs one sum and a normalisation
+    /// (the same bits as [`super::Camera::ray`]). Empty otherwise.
+    film_columns: Vec<Vec3>,
+    film_rows: Vec<Vec3>,
     kernel: std::marker::PhantomData<(K, E)>,
 }
 
@@ -102,16 +108,20 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         );
         let img = &scene.image;
         let eye = scene.camera.position();
+        // Adaptive sampling reads the corners of its finest grid.
+        let sampler = Sampler::new(
+            img.width,
+            img.height,
+            img.adaptive.map_or(img.samples, |a| a.finest(img.samples)),
+            img.pattern,
+        );
+        let (film_columns, film_rows) = film_tables(&scene.camera, &sampler, img);
         Self {
             scene,
             accel,
-            // Adaptive sampling reads the corners of its finest grid.
-            sampler: Sampler::new(
-                img.width,
-                img.height,
-                img.adaptive.map_or(img.samples, |a| a.finest(img.samples)),
-                img.pattern,
-            ),
+            sampler,
+            film_columns,
+            film_rows,
             adaptive: img.adaptive,
             ray_depth: scene.ray_depth,
             eye_inside: if E::SECONDARY {
@@ -135,6 +145,14 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         }
         // The samples in the order of `Sampler::points` (rows outer), as plain loops: the
         // iterator's `flat_map` cost more per pixel than the camera ray.
+        if let (Some(&column), Some(&row)) = (
+            self.film_columns.get(px as usize),
+            self.film_rows.get(py as usize),
+        ) {
+            // One fixed sample per pixel, its film offset's parts from the tables.
+            let ray = self.scene.camera.ray_through(column, row);
+            return (Vec3::ZERO + self.trace(&ray, counts, scratch).to_vec()) / 1.0;
+        }
         let n = self.sampler.per_axis();
         if n == 1 && !self.sampler.is_jittered() {
             // One sample at a fixed place (the benchmarks' setting): the loop's sum and
@@ -244,6 +262,26 @@ pub fn secondary_origin<K: Kernel>(hit: &SurfaceHit<impl Shading>, dir: Vec3) ->
     } else {
         (hit.point, EPS)
     }
+}
+
+/// The column and row parts of the film offsets of an image with one fixed sample per
+/// pixel (`Sampler::fixed_point`'s x depends on the column alone, its y on the row alone);
+/// empty tables for any other sampling.
+fn film_tables(
+    camera: &super::Camera,
+    sampler: &Sampler,
+    img: &super::ImageSettings,
+) -> (Vec<Vec3>, Vec<Vec3>) {
+    if img.adaptive.is_some() || sampler.per_axis() != 1 || sampler.is_jittered() {
+        return (Vec::new(), Vec::new());
+    }
+    let columns = (0..img.width)
+        .map(|px| camera.film_column(sampler.fixed_point(px, 0, 0, 0).0))
+        .collect();
+    let rows = (0..img.height)
+        .map(|py| camera.film_row(sampler.fixed_point(0, py, 0, 0).1))
+        .collect();
+    (columns, rows)
 }
 
 /// The first refractive sphere that holds `p` strictly inside.
@@ -363,6 +401,94 @@ impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
                 .tracer
                 .shade(&isect, &ray, state, self.counts, self.scratch),
             None => self.tracer.scene.background,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::accel::SplitMethod;
+    use crate::geom::numerics::Robust;
+    use crate::render::RenderingSpace;
+    use crate::scene::source::SourceText;
+
+    /// A lit sphere on a checkered plane, `image` the scene's image settings.
+    fn scene(image: &str) -> (Scene, Accel) {
+        let text = format!(
+            r#"Scene(
+    camera: (position: (0.3, 2, -6), look_at: (0, 0.8, 0), up: (0, 1, 0), distance: 1, width: 1.3, height: 0.7),
+    image: {image},
+    background: (0.1, 0.2, 0.3),
+    lights: [Point(position: (4, 6, -3), color: (1, 1, 1))],
+    shaders: {{
+        "a": Phong(inner: SingleColor((0.8, 0.2, 0.1)), ambient: (0.1, 0.1, 0.1), diffuse: 0.7, specular: 0.3, shininess: 20),
+        "b": Checkerboard(even: SingleColor((0, 0, 0)), odd: SingleColor((1, 1, 1)), scale: 0.5),
+    }},
+    objects: [
+        Plane(normal: (0, 1, 0), point: (0, 0, 0), shader: "b"),
+        Sphere(center: (0, 1, 0), radius: 1, shader: "a"),
+    ],
+)"#
+        );
+        let source = SourceText::new("test.ron", &text);
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut scene = match crate::scene::load_str_in(source, root, RenderingSpace::Camera) {
+            Ok(l) => l.scene,
+            Err(e) => panic!("does not load: {e:?}"),
+        };
+        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
+        (scene, accel)
+    }
+
+    /// Every pixel's colour, bit for bit, is that of the camera ray through its sample
+    /// point computed pixel by pixel: the film tables change no bits.
+    #[test]
+    fn film_tables_give_the_per_pixel_rays() {
+        for image in [
+            "(width: 13, height: 7, samples: 1, pattern: Centered)",
+            "(width: 13, height: 7, samples: 1)",
+            "(width: 1, height: 1, samples: 1, pattern: Centered)",
+        ] {
+            let (scene, accel) = scene(image);
+            let tracer = Tracer::<Robust>::new(&scene, &accel);
+            let (w, h) = (scene.image.width, scene.image.height);
+            assert_eq!(
+                (tracer.film_columns.len(), tracer.film_rows.len()),
+                (w as usize, h as usize),
+                "{image}"
+            );
+            let mut scratch = Scratch::default();
+            for py in 0..h {
+                for px in 0..w {
+                    let mut counts = RayCounts::default();
+                    let got = tracer.pixel(px, py, &mut counts, &mut scratch);
+                    let (x, y) = tracer.sampler.fixed_point(px, py, 0, 0);
+                    let ray = scene.camera.ray(x, y);
+                    let want = tracer.trace(&ray, &mut RayCounts::default(), &mut scratch);
+                    assert_eq!(
+                        got.to_array().map(f32::to_bits),
+                        want.to_vec().to_array().map(f32::to_bits),
+                        "{image} ({px}, {py})"
+                    );
+                    assert_eq!(counts.primary, 1);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn film_tables_only_for_one_fixed_sample_per_pixel() {
+        for image in [
+            "(width: 13, height: 7, samples: 2)",
+            "(width: 13, height: 7, samples: 1, pattern: Jittered)",
+        ] {
+            let (scene, accel) = scene(image);
+            let tracer = Tracer::<Robust>::new(&scene, &accel);
+            assert!(
+                tracer.film_columns.is_empty() && tracer.film_rows.is_empty(),
+                "{image}"
+            );
         }
     }
 }
