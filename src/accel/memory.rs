@@ -21,7 +21,7 @@ impl Accel {
             + self.stats.triangle_packs * size_of::<TriPack>()
             + self.spheres.pack_count() * size_of::<SpherePack>()
             + self.spheres.object_slots() * index
-            + self.spheres.leaf_pack_slots() * index
+            + self.spheres.slot_count() * index
             + self.triangles.items.len() * size_of::<Triangle>()
             + self.triangles.objects.len() * index
             + (self.meshes.items.len() + self.meshes.objects.len()) * index
