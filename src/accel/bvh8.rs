@@ -134,9 +134,13 @@ impl Bvh8 {
         let mut plan = vec![Plan::default(); nodes2.len()];
         let root_area = nodes2[0].bounds.surface_area().max(f32::MIN_POSITIVE);
         plan_subtree(nodes2, 0, nodes2.len(), &mut plan, 1.0 / root_area);
+        // The nodes are counted first and reserved once: grown by doubling (and shrunk
+        // at the end), a 1M-triangle mesh's 27 MB of nodes briefly took 60 MB, the
+        // process's peak.
+        out.nodes.reserve_exact(count_planned(nodes2, &plan, 0));
         let index = out.collapse_planned(nodes2, &plan, 0);
         out.root = (index, 0);
-        out.nodes.shrink_to_fit();
+        debug_assert_eq!(out.nodes.len(), out.nodes.capacity());
         out
     }
 
@@ -558,6 +562,26 @@ fn plan_subtree(
         }
     }
     forest
+}
+
+/// The number of wide nodes [`Bvh8::collapse_planned`] makes for binary inner node `i`.
+fn count_planned(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> usize {
+    let (mut kids, mut len) = ([0usize; 8], 0);
+    let a = plan[i].split[8] as usize;
+    expand(nodes2, plan, i + 1, a, &mut kids, &mut len);
+    expand(
+        nodes2,
+        plan,
+        nodes2[i].offset as usize,
+        8 - a,
+        &mut kids,
+        &mut len,
+    );
+    1 + kids[..len]
+        .iter()
+        .filter(|&&c| !nodes2[c].is_leaf())
+        .map(|&c| count_planned(nodes2, plan, c))
+        .sum::<usize>()
 }
 
 /// Appends to `kids` the lanes that binary node `c` takes given at most `j` of them.
