@@ -146,55 +146,10 @@ impl Bvh8 {
 
     /// Builds the wide node for binary inner node `i` by `plan`; returns its index.
     fn collapse_planned(&mut self, nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> u32 {
-        let mut kids = [0usize; 8];
-        let mut len = 0;
-        expand(
-            nodes2,
-            plan,
-            i + 1,
-            plan[i].split[8] as usize,
-            &mut kids,
-            &mut len,
-        );
-        expand(
-            nodes2,
-            plan,
-            nodes2[i].offset as usize,
-            8 - plan[i].split[8] as usize,
-            &mut kids,
-            &mut len,
-        );
-        let index = self.nodes.len();
-        let mut node = Node8 {
-            bounds: [
-                [f32::INFINITY; 8],
-                [f32::INFINITY; 8],
-                [f32::INFINITY; 8],
-                [f32::NEG_INFINITY; 8],
-                [f32::NEG_INFINITY; 8],
-                [f32::NEG_INFINITY; 8],
-            ],
-            child: [0; 8],
-            count: [EMPTY; 8],
-            lanes: (1u32 << len) - 1,
-        };
-        self.nodes.push(node);
-        for (lane, &c) in kids[..len].iter().enumerate() {
-            let n = nodes2[c];
-            for axis in 0..3 {
-                node.bounds[axis][lane] = n.bounds.min[axis];
-                node.bounds[3 + axis][lane] = n.bounds.max[axis];
-            }
-            if n.is_leaf() {
-                node.child[lane] = n.offset;
-                node.count[lane] = n.count;
-            } else {
-                node.child[lane] = self.collapse_planned(nodes2, plan, c);
-                node.count[lane] = 0;
-            }
-        }
-        self.nodes[index] = node;
-        index as u32
+        let (kids, len) = planned_kids(nodes2, plan, i);
+        self.push_node(nodes2, &kids[..len], |wide, c| {
+            wide.collapse_planned(nodes2, plan, c)
+        })
     }
 
     /// Builds the wide node for binary inner node `i`; returns its index.
@@ -220,6 +175,17 @@ impl Bvh8 {
             kids[k + 1] = nodes2[c].offset as usize;
             len += 1;
         }
+        self.push_node(nodes2, &kids[..len], |wide, c| wide.collapse(nodes2, c))
+    }
+
+    /// Appends the wide node over binary nodes `kids` (one lane each, in order) and
+    /// returns its index; an inner kid's lane points at the node `inner` builds for it.
+    fn push_node(
+        &mut self,
+        nodes2: &[super::bvh::Node],
+        kids: &[usize],
+        mut inner: impl FnMut(&mut Self, usize) -> u32,
+    ) -> u32 {
         let index = self.nodes.len();
         let mut node = Node8 {
             bounds: [
@@ -232,10 +198,10 @@ impl Bvh8 {
             ],
             child: [0; 8],
             count: [EMPTY; 8],
-            lanes: (1u32 << len) - 1,
+            lanes: (1u32 << kids.len()) - 1,
         };
         self.nodes.push(node);
-        for (lane, &c) in kids[..len].iter().enumerate() {
+        for (lane, &c) in kids.iter().enumerate() {
             let n = nodes2[c];
             for axis in 0..3 {
                 node.bounds[axis][lane] = n.bounds.min[axis];
@@ -245,7 +211,7 @@ impl Bvh8 {
                 node.child[lane] = n.offset;
                 node.count[lane] = n.count;
             } else {
-                node.child[lane] = self.collapse(nodes2, c);
+                node.child[lane] = inner(self, c);
                 node.count[lane] = 0;
             }
         }
@@ -564,19 +530,26 @@ fn plan_subtree(
     forest
 }
 
-/// The number of wide nodes [`Bvh8::collapse_planned`] makes for binary inner node `i`.
-fn count_planned(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> usize {
+/// The lanes of the wide node that `plan` makes for binary inner node `i`, and how many.
+fn planned_kids(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> ([usize; 8], usize) {
     let (mut kids, mut len) = ([0usize; 8], 0);
     let a = plan[i].split[8] as usize;
     expand(nodes2, plan, i + 1, a, &mut kids, &mut len);
+    let b = 8 - a;
     expand(
         nodes2,
         plan,
         nodes2[i].offset as usize,
-        8 - a,
+        b,
         &mut kids,
         &mut len,
     );
+    (kids, len)
+}
+
+/// The number of wide nodes [`Bvh8::collapse_planned`] makes for binary inner node `i`.
+fn count_planned(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> usize {
+    let (kids, len) = planned_kids(nodes2, plan, i);
     1 + kids[..len]
         .iter()
         .filter(|&&c| !nodes2[c].is_leaf())
