@@ -154,13 +154,6 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             return (Vec3::ZERO + self.trace(&ray, counts, scratch).to_vec()) / 1.0;
         }
         let n = self.sampler.per_axis();
-        if n == 1 && !self.sampler.is_jittered() {
-            // One sample at a fixed place (the benchmarks' setting): the loop's sum and
-            // mean, `(0 + c) / 1`, with no loop and no jitter set up around it.
-            let (x, y) = self.sampler.fixed_point(px, py, 0, 0);
-            let ray = self.scene.camera.ray(x, y);
-            return (Vec3::ZERO + self.trace(&ray, counts, scratch).to_vec()) / 1.0;
-        }
         let mut sum = Vec3::ZERO;
         for j in 0..n {
             for i in 0..n {
