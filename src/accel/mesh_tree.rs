@@ -66,15 +66,7 @@ impl MeshBvh {
         t_max: f32,
     ) -> Option<(u32, TriangleHit)> {
         if K::NUMERICS.watertight_triangles {
-            let mut leaves = Leaves::<K> {
-                packs: &self.packs,
-                ray,
-                pack_ray: None,
-                t_min,
-                t_max_any: t_max,
-                best: None,
-                kernel: PhantomData,
-            };
+            let mut leaves = Leaves::<K>::new(&self.packs, ray, t_min, t_max);
             self.tree
                 .intersect_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
             return leaves.best;
@@ -103,15 +95,7 @@ impl MeshBvh {
         t_max: f32,
     ) -> bool {
         if K::NUMERICS.watertight_triangles {
-            let mut leaves = Leaves::<K> {
-                packs: &self.packs,
-                ray,
-                pack_ray: None,
-                t_min,
-                t_max_any: t_max,
-                best: None,
-                kernel: PhantomData,
-            };
+            let mut leaves = Leaves::<K>::new(&self.packs, ray, t_min, t_max);
             return self
                 .tree
                 .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
@@ -135,6 +119,21 @@ struct Leaves<'a, 'q, K> {
     /// The nearest hit so far: triangle index and hit.
     best: Option<(u32, TriangleHit)>,
     kernel: PhantomData<K>,
+}
+
+impl<'a, 'q, K> Leaves<'a, 'q, K> {
+    /// The leaf tests of a walk over `packs` in `[t_min, t_max]`, nothing found yet.
+    fn new(packs: &'a [TriPack], ray: &'a mut LazyTriangleRay<'q>, t_min: f32, t_max: f32) -> Self {
+        Self {
+            packs,
+            ray,
+            pack_ray: None,
+            t_min,
+            t_max_any: t_max,
+            best: None,
+            kernel: PhantomData,
+        }
+    }
 }
 
 impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {

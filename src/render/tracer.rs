@@ -149,7 +149,8 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             self.film_columns.get(px as usize),
             self.film_rows.get(py as usize),
         ) {
-            // One fixed sample per pixel, its film offset's parts from the tables.
+            // One fixed sample per pixel, its film offset's parts from the tables; the
+            // loop's sum and mean, `(0 + c) / 1`, so the bits are the loop's.
             let ray = self.scene.camera.ray_through(column, row);
             return (Vec3::ZERO + self.trace(&ray, counts, scratch).to_vec()) / 1.0;
         }
