@@ -546,3 +546,21 @@ pub(super) fn candidates_avx2(p: &TriPack, r: &PackRay) -> Option<u32> {
     let _ = (p, r);
     None
 }
+
+/// The AVX2 pack test with its frame, for tests: `None` when this processor has no AVX2.
+#[cfg(test)]
+pub(super) fn candidates_framed_avx2(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> Option<u32> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn run(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
+            <Avx2 as PackTest>::candidates_framed(p, r, out)
+        }
+        if has_avx2() {
+            // SAFETY: the processor has AVX2 (checked just now).
+            return Some(unsafe { run(p, r, out) });
+        }
+    }
+    let _ = (p, r, out);
+    None
+}

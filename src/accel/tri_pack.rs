@@ -296,6 +296,7 @@ mod tests {
                         if let Some(avx2) = crate::accel::simd8::candidates_avx2(p, &r) {
                             assert_eq!(avx2, lanes, "scale {scale}, ray {ray:?}");
                         }
+                        check_frames(p, &r, &w, lanes, &tris[4 * k..(4 * k + 4).min(tris.len())]);
                         for lane in 0..(tris.len() - 4 * k).min(4) {
                             let (a, b, c) = p.corners(lane);
                             let t = &tris[4 * k + lane];
@@ -318,6 +319,34 @@ mod tests {
             rejected > 10_000 && kept > 1_000 && hits > 1_000,
             "{rejected} {kept} {hits}"
         );
+    }
+
+    /// The pack's frame, portable and AVX2, gives the same lanes as the pack test, the
+    /// same bits in both instruction sets, and for every kept lane the finish gives the
+    /// scalar test's answer bit for bit, over the whole range and just short of the hit.
+    fn check_frames(p: &TriPack, r: &PackRay, w: &WatertightRay, lanes: u32, tris: &[Triangle]) {
+        let mut frame = PackFrame::default();
+        assert_eq!(candidates_framed(p, r, &mut frame), lanes);
+        let mut avx2 = PackFrame::default();
+        if let Some(mask) = crate::accel::simd8::candidates_framed_avx2(p, r, &mut avx2) {
+            assert_eq!(mask, lanes);
+            for (a, b) in frame.rows.iter().flatten().zip(avx2.rows.iter().flatten()) {
+                assert_eq!(a.to_bits(), b.to_bits());
+            }
+        }
+        for (lane, t) in tris.iter().enumerate() {
+            if lanes & (1 << lane) == 0 {
+                continue;
+            }
+            let scalar = |t_max| intersect_watertight_prepared(t.a, t.b, t.c, w, 0.0, t_max);
+            let whole = scalar(f32::INFINITY);
+            assert_eq!(frame.finish(lane, w, 0.0, f32::INFINITY), whole);
+            if let Some(h) = whole {
+                let short = f32::from_bits(h.t.to_bits() - 1);
+                assert_eq!(frame.finish(lane, w, 0.0, short), scalar(short));
+                assert_eq!(frame.finish(lane, w, 0.0, h.t), Some(h));
+            }
+        }
     }
 
     #[test]

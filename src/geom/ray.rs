@@ -120,6 +120,76 @@ mod tests {
         assert_eq!(r.at(2.0), Vec3::new(1.0, 2.0, 5.0));
     }
 
+    /// The SSE box test answers as the scalar robust test on every kind of ray: random
+    /// ones, rays inside a slab plane (a zero direction component, either sign, from an
+    /// origin on the plane: `0 * inf`), rays of NaN or infinite components, and boxes
+    /// that are flat, empty, infinite or behind the ray, with narrow and open ranges.
+    #[test]
+    fn sse_box_test_agrees_with_the_scalar_test() {
+        let mut rng = crate::rng::Rng::seeded(0x243f_6a88_85a3_08d3);
+        let mut p = |s: f32| (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * s;
+        let mut boxes = vec![
+            Aabb::EMPTY,
+            Aabb::new(Vec3::ZERO, Vec3::ONE),
+            Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0)),
+            Aabb::new(Vec3::splat(f32::NEG_INFINITY), Vec3::splat(f32::INFINITY)),
+            Aabb::new(Vec3::new(-1e30, -1e-30, 5.0), Vec3::new(1e30, 1e-30, 6.0)),
+        ];
+        for _ in 0..40 {
+            let a = p(10.0);
+            boxes.push(Aabb::new(a, a + p(4.0).abs()));
+        }
+        let mut rays = Vec::new();
+        for _ in 0..400 {
+            let o = p(20.0);
+            rays.push(Ray::new(o, p(2.0).normalize_or(Vec3::X)));
+        }
+        for o in [
+            Vec3::ZERO,
+            Vec3::new(0.0, 0.5, 0.5),
+            Vec3::new(1.0, 1.0, -3.0),
+        ] {
+            for d in [
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(-0.0, 0.0, 1.0),
+                Vec3::new(0.0, -0.0, -1.0),
+                Vec3::new(0.6, -0.0, 0.8),
+                Vec3::new(f32::NAN, 0.0, 1.0),
+                Vec3::splat(f32::NAN),
+                Vec3::new(f32::INFINITY, 0.0, 0.0),
+            ] {
+                rays.push(Ray { origin: o, dir: d });
+            }
+        }
+        let ranges = [
+            (0.0, f32::INFINITY),
+            (f32::MIN_POSITIVE, 3.0),
+            (2.0, 2.0),
+            (-1.0, 0.5),
+        ];
+        let (mut entered, mut tested) = (0, 0);
+        for ray in &rays {
+            let q = RayQuery::new(*ray);
+            let sse = q.sse();
+            for b in &boxes {
+                for &(t_min, t_max) in &ranges {
+                    let want = b.intersect(&q, t_min, t_max).is_some();
+                    assert_eq!(
+                        sse.enters(b, t_min, t_max),
+                        want,
+                        "{ray:?} {b:?} {t_min} {t_max}"
+                    );
+                    entered += usize::from(want);
+                    tested += 1;
+                }
+            }
+        }
+        assert!(
+            entered > 1000 && tested - entered > 1000,
+            "{entered} of {tested}"
+        );
+    }
+
     #[test]
     fn query_keeps_the_sign_of_zero_components() {
         let q = RayQuery::new(Ray::new(Vec3::ZERO, Vec3::new(-0.0, 0.0, 1.0)));
