@@ -36,6 +36,15 @@ pub struct Node8 {
 
 const _: () = assert!(std::mem::size_of::<Node8>() == 256);
 
+impl Node8 {
+    /// Bit `i` set when child `i` is an inner node (its count is 0; an empty slot's is
+    /// [`EMPTY`], a leaf's its item count), from the eight counts at once.
+    #[inline(always)]
+    fn inner_lanes(&self) -> u32 {
+        simd8::zero_lanes(&self.count)
+    }
+}
+
 /// The `count` of an unused child slot.
 const EMPTY: u16 = u16::MAX;
 
@@ -432,25 +441,31 @@ impl Bvh8 {
         let mut node = root as usize;
         loop {
             let n = &self.nodes[node];
-            let (_, mut mask) = T::test(n, q8, t_min, t_max);
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                match n.count[lane] {
-                    0 => {
-                        entries[top] = Entry {
-                            child: n.child[lane],
-                            count: 0,
-                            t: 0.0,
-                        };
-                        top += 1;
-                    }
-                    count => {
-                        if leaf(n.child[lane], u32::from(count)) {
-                            return true;
-                        }
-                    }
+            let (_, mask) = T::test(n, q8, t_min, t_max);
+            // The entered lanes split into leaves and inner nodes by one mask, not by a
+            // branch on each lane's kind (which the processor could not predict): the
+            // leaves are tested first, then the inner nodes pushed, each in lane order.
+            // Any leaf that blocks the ray gives the same answer, so the order changes
+            // nothing but which blocker is found first.
+            let inner = mask & n.inner_lanes();
+            let mut leaves = mask & !inner;
+            while leaves != 0 {
+                let lane = leaves.trailing_zeros() as usize;
+                leaves &= leaves - 1;
+                if leaf(n.child[lane], u32::from(n.count[lane])) {
+                    return true;
                 }
+            }
+            let mut inner = inner;
+            while inner != 0 {
+                let lane = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
+                entries[top] = Entry {
+                    child: n.child[lane],
+                    count: 0,
+                    t: 0.0,
+                };
+                top += 1;
             }
             if top == 0 {
                 return false;

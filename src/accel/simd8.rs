@@ -12,7 +12,8 @@
 //! it is built). The other `unsafe` blocks are loads and stores that are always in
 //! bounds: eight `f32` of a node's bounds row (aligned: rows are 32 bytes in a node
 //! aligned to 32, and the row indices a ray chooses are below 6), of a `[f32; 8]`, four of
-//! a pack's `[f32; 4]` row. Nothing else here is `unsafe`.
+//! a pack's `[f32; 4]` row, the eight `u16` child counts of a node (SSE2, which every
+//! x86-64 processor has: [`zero_lanes`]). Nothing else here is `unsafe`.
 //!
 //! Both box tests compute the same IEEE operations in the same order (subtract, multiply,
 //! NaN replacement, `max`/`min` with the same operand order, an ordered `<=`), so they give
@@ -467,6 +468,39 @@ pub(super) fn any_hit_packs<L: PackLeaves>(
     bvh.walk_any::<Sse>(q8, stack, root, t_min, t_max, |first, count| {
         leaves.any::<Sse>(first, count)
     })
+}
+
+/// Bit `i` set when `count[i]` is 0 (a wide node's inner children, [`super::bvh8`]): one
+/// SSE2 compare of the eight counts and a move of its mask, where the lane-by-lane loop
+/// cost about 24 instructions a node. SSE2 is part of every x86-64 processor, so no run-time
+/// check is needed; elsewhere, the loop.
+#[inline(always)]
+#[must_use]
+pub(super) fn zero_lanes(count: &[u16; 8]) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            __m128i, _mm_cmpeq_epi16, _mm_loadu_si128, _mm_movemask_epi8, _mm_packs_epi16,
+            _mm_setzero_si128,
+        };
+        // SAFETY: SSE2 is in the x86-64 baseline, so these intrinsics run on every
+        // processor this code is compiled for; the load reads the 16 bytes of `count`,
+        // with no alignment required.
+        unsafe {
+            let v = _mm_loadu_si128(count.as_ptr().cast::<__m128i>());
+            let zero = _mm_cmpeq_epi16(v, _mm_setzero_si128());
+            // Each 16-bit lane of all ones or zeros packs to one byte of the same.
+            (_mm_movemask_epi8(_mm_packs_epi16(zero, zero)) as u32) & 0xFF
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut bits = 0;
+        for (lane, &c) in count.iter().enumerate() {
+            bits |= u32::from(c == 0) << lane;
+        }
+        bits
+    }
 }
 
 /// The AVX2 pack test, for tests: `None` when this processor has no AVX2.

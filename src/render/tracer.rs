@@ -25,7 +25,7 @@ use crate::geom::numerics::Kernel;
 use crate::geom::robust::{EPS, offset_ray_origin};
 use crate::geom::{Intersection, Ray, Shading, Shape, SurfaceHit};
 use crate::scene::Scene;
-use crate::shade::{Color, LightVisibility, Spawn};
+use crate::shade::{Color, LightVisibility, PhongLight, PhongLights, ShaderId, Spawn};
 use glam::{Vec2, Vec3};
 
 /// The ray depth of the original: its `Trace.spawn` returned black beyond generation 4.
@@ -73,6 +73,9 @@ pub struct Tracer<'a, K: Kernel, E: Effects = All> {
     /// (the same bits as [`super::Camera::ray`]). Empty otherwise.
     film_columns: Vec<Vec3>,
     film_rows: Vec<Vec3>,
+    /// The Phong factors of every (shader, point light) pair, made once
+    /// ([`crate::shade::PhongLights`]); shaders read them through [`Rays`].
+    phong_lights: PhongLights,
     kernel: std::marker::PhantomData<(K, E)>,
 }
 
@@ -122,6 +125,7 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             sampler,
             film_columns,
             film_rows,
+            phong_lights: PhongLights::new(&scene.shaders, &scene.lights),
             adaptive: img.adaptive,
             ray_depth: scene.ray_depth,
             eye_inside: if E::SECONDARY {
@@ -314,6 +318,11 @@ pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
 
 impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
     const AREA_LIGHTS: bool = E::AREA_LIGHTS;
+
+    #[inline(always)]
+    fn phong_light(&self, shader: ShaderId, light: usize) -> Option<&PhongLight> {
+        self.tracer.phong_lights.get(shader, light)
+    }
 
     #[inline]
     fn sample_key(&self) -> u64 {

@@ -11,11 +11,19 @@ use std::ops::{Add, Mul};
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Color(Vec3);
 
-#[inline]
-#[allow(clippy::manual_clamp)] // `clamp` keeps NaN; a colour must not.
+/// `x` clamped into [0, 1], NaN and -0.0 to +0.0.
+///
+/// Written as two comparisons, not `x.max(0.0).min(1.0)`: `f32::max` must return the
+/// other operand for NaN, which costs a compare and a blend beside each `maxss`/`minss`
+/// (a colour operation is three channels of both, several per lit point), and it leaves
+/// the sign of `max(-0.0, 0.0)` to the compiler (it gave -0.0 where inlined, +0.0 where
+/// not). Here `x > 0.0` is false for NaN and for both zeros, so they become +0.0 and the
+/// pair compiles to one `maxss` and one `minss`. Every other input gives what
+/// `max`/`min` gave (tested).
+#[inline(always)]
 fn clamp01(x: f32) -> f32 {
-    // `max` returns 0 for NaN: NaN never survives into a colour.
-    x.max(0.0).min(1.0)
+    let x = if x > 0.0 { x } else { 0.0 };
+    if x < 1.0 { x } else { 1.0 }
 }
 
 impl Color {
@@ -158,6 +166,43 @@ mod tests {
             Color::new(1.0, 0.5, 0.0) * Color::new(0.5, 0.5, 0.5),
             Color::new(0.5, 0.25, 0.0)
         );
+    }
+
+    /// The comparisons give what `max(0).min(1)` gives, except that a zero is always +0.0
+    /// (`max` may return either zero).
+    #[test]
+    #[allow(clippy::manual_clamp)]
+    fn clamp01_is_max_min_with_positive_zero() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            f32::NAN,
+            -f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1.0,
+            -1.0,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            f32::from_bits(0x8000_0001),
+            f32::from_bits(1.0f32.to_bits() - 1),
+            f32::from_bits(1.0f32.to_bits() + 1),
+            f32::MAX,
+            f32::MIN,
+        ];
+        let mut rng = crate::rng::Rng::seeded(0x2545_f491_4f6c_dd1d);
+        xs.extend((0..10_000).map(|_| (rng.f32() - 0.25) * 1.5));
+        xs.extend((0..10_000).map(|_| f32::from_bits((rng.u64() >> 32) as u32)));
+        for x in xs {
+            let got = clamp01(x);
+            let want = x.max(0.0).min(1.0);
+            if want == 0.0 {
+                assert_eq!(got.to_bits(), 0, "{x:e} ({:#x})", x.to_bits());
+            } else {
+                assert_eq!(got.to_bits(), want.to_bits(), "{x:e} ({:#x})", x.to_bits());
+            }
+        }
     }
 
     #[test]

@@ -12,13 +12,15 @@ pub(crate) mod color;
 pub(crate) mod dielectric;
 pub(crate) mod mirror;
 pub(crate) mod phong;
+pub(crate) mod phong_lights;
 pub(crate) mod single;
 
 pub use checkerboard::Checkerboard;
 pub use color::Color;
 pub use dielectric::Dielectric;
 pub use mirror::Mirror;
-pub use phong::Phong;
+pub use phong::{Phong, PhongLight};
+pub use phong_lights::PhongLights;
 pub use single::SingleColor;
 
 use crate::geom::{Flat, Shading, SurfaceHit};
@@ -112,6 +114,14 @@ pub trait LightVisibility<S: Shading = Flat> {
     fn spawn(&mut self, hit: &SurfaceHit<S>, dir: Vec3, kind: Spawn) -> Color {
         let _ = (hit, dir, kind);
         Color::BLACK
+    }
+
+    /// The factors of Phong shader `shader`'s term for light `light` (its index in the
+    /// scene's lights), if the caller made them beforehand ([`PhongLights`]); `None` (the
+    /// default) has the shader make them at the point, with the same bits.
+    fn phong_light(&self, shader: ShaderId, light: usize) -> Option<&PhongLight> {
+        let _ = (shader, light);
+        None
     }
 
     /// The key of this shading point's area-light samples
@@ -221,7 +231,7 @@ impl ShaderTable {
             match self.get(id) {
                 Shader::SingleColor(s) => return s.color,
                 Shader::Checkerboard(c) => id = c.pick(hit.uv),
-                Shader::Phong(p) => return self.phong(p, hit, view_dir, lights, visibility),
+                Shader::Phong(p) => return self.phong(id, p, hit, view_dir, lights, visibility),
                 Shader::Mirror(m) => {
                     let inner = self.shade(m.inner, hit, view_dir, lights, visibility);
                     let dir = mirror::reflect(view_dir, hit.normal);
@@ -258,6 +268,7 @@ impl ShaderTable {
     #[inline(always)]
     fn phong<S: Shading, V: LightVisibility<S>>(
         &self,
+        id: ShaderId,
         p: &Phong,
         hit: &SurfaceHit<S>,
         view_dir: Vec3,
@@ -294,7 +305,10 @@ impl ShaderTable {
             if !visibility.is_visible(hit, side, point.position) {
                 continue;
             }
-            let (d, s) = p.light_term(inner, point.color, n, l, view_dir);
+            let (d, s) = match visibility.phong_light(id, index) {
+                Some(terms) => p.light_term_with(terms, n, l, view_dir),
+                None => p.light_term(inner, point.color, n, l, view_dir),
+            };
             diffuse = diffuse + d;
             specular = specular + s;
         }

@@ -96,8 +96,23 @@ impl Phong {
         l: Vec3,
         view_dir: Vec3,
     ) -> (Color, Color) {
+        self.light_term_with(&PhongLight::new(self, inner, light), n, l, view_dir)
+    }
+
+    /// [`Self::light_term`] with the factors that depend only on the shader and the light
+    /// made beforehand ([`PhongLight`]): the same operations in the same order, so the
+    /// same bits.
+    #[inline(always)]
+    #[must_use]
+    pub fn light_term_with(
+        &self,
+        terms: &PhongLight,
+        n: Vec3,
+        l: Vec3,
+        view_dir: Vec3,
+    ) -> (Color, Color) {
         let n_dot_l = n.dot(l).max(0.0);
-        let diffuse = (light * inner).scale(self.diffuse).scale(n_dot_l);
+        let diffuse = terms.diffuse.scale(n_dot_l);
         if self.specular.to_bits() == 0 {
             // ks = +0: `light.scale(0)` is +0 in every channel (lights are finite), and
             // `+0 * x^n` is +0 or NaN, which clamps to 0: the term below is exactly black,
@@ -112,9 +127,7 @@ impl Phong {
             // behind the mirror direction at about half the lit points).
             return (diffuse, Color::BLACK);
         }
-        let specular = light
-            .scale(self.specular)
-            .scale(r_dot_l.powf(self.shininess));
+        let specular = terms.specular.scale(r_dot_l.powf(self.shininess));
         (diffuse, specular)
     }
 
@@ -146,6 +159,31 @@ impl Phong {
             -n
         } else {
             n
+        }
+    }
+}
+
+/// The factors of a Phong shader's term for one light that do not depend on the shading
+/// point: `(c_light * c_inner) * kd` and `c_light * ks`, each clamped as
+/// [`Phong::light_term`] clamps them. Made once per scene for every Phong shader over a
+/// single colour and every point light ([`super::PhongLights`]), and at each point for the
+/// others.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhongLight {
+    /// `(c_light * c_inner) * kd`.
+    pub diffuse: Color,
+    /// `c_light * ks`.
+    pub specular: Color,
+}
+
+impl PhongLight {
+    /// The factors of shader `p` with inner colour `inner` for a light of colour `light`.
+    #[inline(always)]
+    #[must_use]
+    pub fn new(p: &Phong, inner: Color, light: Color) -> Self {
+        Self {
+            diffuse: (light * inner).scale(p.diffuse),
+            specular: light.scale(p.specular),
         }
     }
 }
