@@ -38,6 +38,16 @@ impl PhongLights {
             Shader::SingleColor(s) => Some(s.color),
             _ => None,
         };
+        let phong_over_color = |shader: usize| {
+            let id = ShaderId(u32::try_from(shader).expect("fewer than 2^32 shaders"));
+            matches!(shaders.get(id), Shader::Phong(p) if inner_color(p).is_some())
+        };
+        // A scene without such a shader or without a point light pays for no table.
+        if !(0..shaders.len()).any(phong_over_color)
+            || !lights.iter().any(|l| matches!(l, Light::Point(_)))
+        {
+            return Self::default();
+        }
         let mut any = false;
         let mut terms = Vec::with_capacity(pairs);
         for shader in 0..shaders.len() {
@@ -128,8 +138,7 @@ mod tests {
         vec![
             Light::Point(PointLight::new(Vec3::new(1.0, 5.0, 2.0), Color::WHITE)),
             Light::Sphere(
-                SphereLight::try_new(Vec3::new(0.0, 4.0, 0.0), 0.5, Vec3::splat(0.7), 4)
-                    .unwrap(),
+                SphereLight::try_new(Vec3::new(0.0, 4.0, 0.0), 0.5, Vec3::splat(0.7), 4).unwrap(),
             ),
             Light::Point(PointLight::new(
                 Vec3::new(-3.0, 2.0, 1.0),
@@ -146,9 +155,8 @@ mod tests {
         let table = PhongLights::new(&t, &lights);
         assert!(!table.is_empty());
         let mut rng = Rng::seeded(0x1234_5678_9abc_def1);
-        let mut unit = || {
-            Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize_or(Vec3::Y)
-        };
+        let mut unit =
+            || Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize_or(Vec3::Y);
         let bits = |c: Color| c.to_vec().to_array().map(f32::to_bits);
         for shader in 0..t.len() {
             let id = ShaderId(shader as u32);
