@@ -166,14 +166,17 @@ pub fn parse_with(
     offset: Vec3,
     settings: MeshSettings,
 ) -> Result<ObjImport, Diagnostic> {
-    let text = match std::str::from_utf8(bytes) {
-        Ok(t) => t,
-        Err(e) => return Err(not_utf8(path, bytes, e.valid_up_to())),
+    // Pass 1, per run of lines on every core: the UTF-8 check, the line count, and the
+    // vertices (and normals and texture coordinates), so that pass 2 can resolve
+    // relative indices and check every index against the file's counts.
+    let chunks = match split_lines(bytes) {
+        Ok(c) => c,
+        Err(valid) => return Err(not_utf8(path, bytes, valid)),
     };
-    let chunks = split_lines(text);
-    // Pass 1: vertices (and normals and texture coordinates) per chunk, so that pass 2
-    // can resolve relative indices and check every index against the file's counts.
-    let counts: Vec<Counts> = map_chunks(&chunks, |c| count_elements(c.text));
+    let counts: Vec<Counts> = chunks.iter().map(|c| c.counts).collect();
+    // The whole file as text, for the messages that search it (they are rare, and every
+    // run of its lines is checked to be UTF-8 already, so this cannot fail).
+    let whole_text = || std::str::from_utf8(bytes).unwrap_or_default();
     let mut total = Counts::default();
     let mut first = Vec::with_capacity(chunks.len());
     for c in &counts {
@@ -193,10 +196,18 @@ pub fn parse_with(
     });
     let mut all = Parsed::default();
     all.vertices.reserve(total.v);
+    let parsed_faces = |f: fn(&Parsed) -> usize| -> usize {
+        parsed.iter().filter_map(|r| r.as_ref().ok()).map(f).sum()
+    };
+    all.faces.reserve_exact(parsed_faces(|p| p.faces.len()));
+    all.face_normals
+        .reserve_exact(parsed_faces(|p| p.face_normals.len()));
+    all.face_uvs
+        .reserve_exact(parsed_faces(|p| p.face_uvs.len()));
     for (chunk, result) in chunks.iter().zip(parsed) {
         match result {
             Ok(p) => all.append(p),
-            Err(e) => return Err(e.locate(path, text, chunk.first_line)),
+            Err(e) => return Err(e.locate(path, whole_text(), chunk.first_line)),
         }
     }
     let Parsed {
@@ -224,16 +235,10 @@ pub fn parse_with(
             vertices[f[2] as usize],
         )
     };
+    let (all, keep) = triangles_of(&faces, &vertices);
     let mesh = if settings.normals == Normals::Flat && !settings.reads_vt() {
-        let triangles: Vec<Triangle> = faces
-            .iter()
-            .map(corners)
-            .filter(|t| !t.is_degenerate())
-            .collect();
-        Mesh::new(triangles)
+        Mesh::new(kept(all, &keep))
     } else {
-        let all: Vec<Triangle> = faces.iter().map(corners).collect();
-        let keep: Vec<bool> = all.iter().map(|t| !t.is_degenerate()).collect();
         let computed;
         let normals = match settings.normals {
             Normals::Flat => None,
@@ -253,19 +258,14 @@ pub fn parse_with(
             .reads_vt()
             .then_some((texcoords.as_slice(), face_uvs.as_slice()));
         let attrs = obj_attrs::gather(&keep, normals, uvs);
-        let triangles: Vec<Triangle> = all
-            .into_iter()
-            .zip(&keep)
-            .filter_map(|(t, k)| k.then_some(t))
-            .collect();
-        Mesh::with_attrs(triangles, attrs)
+        Mesh::with_attrs(kept(all, &keep), attrs)
     };
     let skipped_degenerate = faces.len() - mesh.len();
     let first_degenerate = if skipped_degenerate > 0 {
         faces
             .iter()
             .position(|f| corners(f).is_degenerate())
-            .and_then(|k| face_line(path, text, k))
+            .and_then(|k| face_line(path, whole_text(), k))
     } else {
         None
     };
@@ -277,6 +277,46 @@ pub fn parse_with(
         skipped_degenerate,
         first_degenerate,
     })
+}
+
+/// The triangles of `faces` (corner indices into `vertices`), and for each whether it has
+/// an area (is kept), made on every core for big meshes (on one core the million
+/// triangles of the benchmark's mesh and their f64 area test took 40 ms).
+fn triangles_of(faces: &[[u32; 3]], vertices: &[Vec3]) -> (Vec<Triangle>, Vec<bool>) {
+    use rayon::prelude::*;
+    let triangle = |f: &[u32; 3]| {
+        let t = Triangle::new(
+            vertices[f[0] as usize],
+            vertices[f[1] as usize],
+            vertices[f[2] as usize],
+        );
+        (t, !t.is_degenerate())
+    };
+    let (mut all, mut keep) = (Vec::new(), Vec::new());
+    if faces.len() < PARALLEL_FACES {
+        (all, keep) = faces.iter().map(triangle).unzip();
+    } else {
+        faces
+            .par_iter()
+            .with_min_len(PARALLEL_FACES / 4)
+            .map(triangle)
+            .unzip_into_vecs(&mut all, &mut keep);
+    }
+    (all, keep)
+}
+
+/// Meshes with fewer faces than this make their triangles on one core.
+const PARALLEL_FACES: usize = 1 << 14;
+
+/// The triangles of `all` that `keep` keeps, in order (`all` itself when it keeps all).
+fn kept(all: Vec<Triangle>, keep: &[bool]) -> Vec<Triangle> {
+    if keep.iter().all(|&k| k) {
+        return all;
+    }
+    all.into_iter()
+        .zip(keep)
+        .filter_map(|(t, &k)| k.then_some(t))
+        .collect()
 }
 
 /// The `f` line that gives triangle `k` of the file (faces are fans of `n - 2` triangles),
@@ -332,43 +372,59 @@ struct Chunk<'a> {
     text: &'a str,
     /// 1-based number of its first line.
     first_line: usize,
+    /// Its `v`, `vt` and `vn` lines.
+    counts: Counts,
 }
 
-/// Cuts the text into runs of whole lines, about one per thread (and a few more for
-/// balance); one run for small files.
-fn split_lines(text: &str) -> Vec<Chunk<'_>> {
-    let pieces = if text.len() < PARALLEL_BYTES {
+/// Cuts the file into runs of whole lines, about one per thread (and a few more for
+/// balance; one run for small files), and checks, counts and numbers them on every core.
+/// A run ends after a `\n`, which UTF-8 never uses inside a character, so the file is
+/// UTF-8 exactly when every run is, and the first invalid byte of the first run that is
+/// not is the file's first.
+///
+/// # Errors
+/// The offset of the file's first byte that is not UTF-8.
+fn split_lines(bytes: &[u8]) -> Result<Vec<Chunk<'_>>, usize> {
+    use rayon::prelude::*;
+    let pieces = if bytes.len() < PARALLEL_BYTES {
         1
     } else {
         4 * rayon::current_num_threads()
     };
-    let target = text.len() / pieces + 1;
-    let mut chunks = Vec::with_capacity(pieces);
+    let target = bytes.len() / pieces + 1;
+    let mut ranges = Vec::with_capacity(pieces);
     let mut start = 0;
-    let mut line = 1;
-    let bytes = text.as_bytes();
-    while start < text.len() {
-        let mut end = (start + target).min(text.len());
-        while end < text.len() && bytes[end - 1] != b'\n' {
+    while start < bytes.len() {
+        let mut end = (start + target).min(bytes.len());
+        while end < bytes.len() && bytes[end - 1] != b'\n' {
             end += 1;
         }
-        let piece = &text[start..end];
-        chunks.push(Chunk {
-            text: piece,
-            first_line: line,
-        });
-        line += piece.bytes().filter(|&b| b == b'\n').count();
+        ranges.push(start..end);
         start = end;
     }
-    chunks
-}
-
-fn map_chunks<T: Send>(chunks: &[Chunk<'_>], f: impl Fn(&Chunk<'_>) -> T + Sync + Send) -> Vec<T> {
-    use rayon::prelude::*;
-    if chunks.len() == 1 {
-        return vec![f(&chunks[0])];
+    let scan = |r: &std::ops::Range<usize>| {
+        let piece = &bytes[r.clone()];
+        let text = std::str::from_utf8(piece).map_err(|e| r.start + e.valid_up_to())?;
+        let lines = piece.iter().filter(|&&b| b == b'\n').count();
+        Ok((text, lines, count_elements(text)))
+    };
+    let scanned: Vec<Result<(&str, usize, Counts), usize>> = if ranges.len() == 1 {
+        vec![scan(&ranges[0])]
+    } else {
+        ranges.par_iter().map(scan).collect()
+    };
+    let mut chunks = Vec::with_capacity(scanned.len());
+    let mut line = 1;
+    for s in scanned {
+        let (text, lines, counts) = s?;
+        chunks.push(Chunk {
+            text,
+            first_line: line,
+            counts,
+        });
+        line += lines;
     }
-    chunks.par_iter().map(&f).collect()
+    Ok(chunks)
 }
 
 fn map_chunks_indexed<T: Send>(
