@@ -98,6 +98,43 @@ impl Node {
     pub fn is_leaf(&self) -> bool {
         self.count > 0
     }
+
+    /// The node as eight words, bit for bit, for a builder's scratch array of them, which
+    /// can start as zeroed pages that no pass has to write ([`Self::from_words`] reads it
+    /// back).
+    #[inline]
+    pub(super) fn to_words(self) -> [u32; 8] {
+        let (lo, hi) = (self.bounds.min, self.bounds.max);
+        [
+            lo.x.to_bits(),
+            lo.y.to_bits(),
+            lo.z.to_bits(),
+            hi.x.to_bits(),
+            hi.y.to_bits(),
+            hi.z.to_bits(),
+            self.offset,
+            u32::from(self.count) | u32::from(self.axis) << 16,
+        ]
+    }
+
+    /// The node that [`Self::to_words`] made `w` from.
+    #[inline]
+    pub(super) fn from_words(w: [u32; 8]) -> Self {
+        let v = |i: usize| {
+            glam::Vec3::new(
+                f32::from_bits(w[i]),
+                f32::from_bits(w[i + 1]),
+                f32::from_bits(w[i + 2]),
+            )
+        };
+        Self {
+            bounds: Aabb::new(v(0), v(3)),
+            offset: w[6],
+            count: (w[7] & 0xffff) as u16,
+            axis: (w[7] >> 16) as u8,
+            _pad: 0,
+        }
+    }
 }
 
 /// A flattened BVH.

@@ -9,8 +9,12 @@
 //! `n` items: a node over `m` items owns `2m - 1` slots, its first child the `2k - 1` after
 //! it (for the `k` items that go left), its second child the rest. Subtrees therefore have
 //! disjoint slot ranges and are built on all cores (rayon) without locks or copies; a final
-//! pass closes the gaps that leaves of several items leave, keeping the depth-first order
-//! in which a node's first child directly follows it.
+//! pass gathers the nodes, keeping the depth-first order in which a node's first child
+//! directly follows it. That pass finds every node from the one before it (an inner
+//! node's first child is the next slot, a leaf of `m` items is followed by the first slot
+//! after its `2m - 1`), so the slots no node takes are never read, and the array starts
+//! as zeroed pages (as words, [`Node::to_words`]) that nothing has to write: the 1M-
+//! triangle mesh's 64 MB of slots took a 30 ms pass on one core to mark them unused.
 
 use super::bvh::{MAX_DEPTH, Node};
 use crate::geom::Aabb;
@@ -30,8 +34,6 @@ const SMALL_BINS: usize = 4;
 const SMALL_NODE: usize = 128;
 /// Subtrees at least this large are built on another thread.
 const PARALLEL_THRESHOLD: usize = 8192;
-/// The mark of a slot no node was written to.
-const UNUSED: u32 = u32::MAX;
 
 /// An item's box as two SIMD vectors, with its index in the spare lane of `lo` (as bits:
 /// below 2^31 they never form a NaN, and that lane takes no part in any decision).
@@ -134,45 +136,49 @@ pub(crate) fn build(
         .map(|i| Item::new(&bounds(i), i as u32))
         .collect();
     let all = Bounds::of(&items);
-    let mut slots = vec![Node::leaf(Aabb::EMPTY, UNUSED, 0); 2 * n - 1];
-    build_at(&mut items, 0, &all, 0, &mut slots, 0, packed);
-    let order = items.iter().map(Item::index).collect();
+    // Zeroed words: the allocator hands over fresh zero pages, faulted in by the cores that
+    // write their nodes.
+    let mut slots = vec![[0u32; 8]; 2 * n - 1];
+    let used = build_at(&mut items, 0, &all, 0, &mut slots, 0, packed);
+    let mut order = Vec::with_capacity(n);
+    items
+        .par_iter()
+        .map(Item::index)
+        .collect_into_vec(&mut order);
     drop(items);
-    (compact(slots), order)
+    (gather(&slots, used), order)
 }
 
-fn is_unused(n: &Node) -> bool {
-    !n.is_leaf() && n.offset == UNUSED
-}
-
-/// Closes the gaps between the nodes, renumbering second-child links.
-fn compact(mut slots: Vec<Node>) -> Vec<Node> {
-    let mut new_index = vec![0u32; slots.len()];
-    let mut used = 0u32;
-    for (i, n) in slots.iter().enumerate() {
-        new_index[i] = used;
-        used += u32::from(!is_unused(n));
-    }
-    let mut w = 0;
-    for r in 0..slots.len() {
-        let mut n = slots[r];
-        if is_unused(&n) {
-            continue;
+/// The `used` nodes written into `slots` by [`build_at`], in slot order (depth first),
+/// second-child links renumbered. Each node is found from the one before it, and the
+/// second child of a node is reached after the whole subtree of its first child, so the
+/// nodes still waiting for theirs form a stack (at most the tree's depth).
+fn gather(slots: &[[u32; 8]], used: usize) -> Vec<Node> {
+    let mut nodes: Vec<Node> = Vec::with_capacity(used);
+    // (index of an inner node in `nodes`, slot of its second child)
+    let mut waiting: Vec<(usize, usize)> = Vec::new();
+    let mut r = 0;
+    while r < slots.len() {
+        let node = Node::from_words(slots[r]);
+        let w = nodes.len();
+        if let Some(&(parent, slot)) = waiting.last()
+            && slot == r
+        {
+            nodes[parent].offset = w as u32;
+            waiting.pop();
         }
-        if !n.is_leaf() {
-            n.offset = new_index[n.offset as usize];
+        if node.is_leaf() {
+            r += 2 * usize::from(node.count) - 1;
+        } else {
+            waiting.push((w, node.offset as usize));
+            r += 1;
         }
-        slots[w] = n;
-        w += 1;
+        nodes.push(node);
     }
-    slots.truncate(w);
-    slots.shrink_to_fit();
-    slots
+    debug_assert!(waiting.is_empty() && nodes.len() == used);
+    nodes
 }
 
-/// Writes the subtree over `items` (at position `first` of the final order) into `slots`,
-/// its root at `slots[0]`; `slots` holds exactly `2 * items.len() - 1` nodes, the first at
-/// absolute index `base`.
 /// What testing `m` items costs, in item tests.
 #[inline]
 fn items_cost(m: u32, packed: bool) -> f32 {
@@ -183,21 +189,24 @@ fn items_cost(m: u32, packed: bool) -> f32 {
     }
 }
 
+/// Writes the subtree over `items` (at position `first` of the final order) into `slots`,
+/// its root at `slots[0]`; `slots` holds exactly `2 * items.len() - 1` nodes, the first at
+/// absolute index `base`. Returns how many nodes the subtree has.
 fn build_at(
     items: &mut [Item],
     first: usize,
     bounds: &Bounds,
     depth: usize,
-    slots: &mut [Node],
+    slots: &mut [[u32; 8]],
     base: usize,
     packed: bool,
-) {
+) -> usize {
     let n = items.len();
     let node_box = bounds.aabb();
     let fits = n <= u16::MAX as usize;
     if fits && (n <= 1 || depth >= MAX_DEPTH) {
-        slots[0] = Node::leaf(node_box, first as u32, n as u16);
-        return;
+        slots[0] = Node::leaf(node_box, first as u32, n as u16).to_words();
+        return 1;
     }
     let leaf_cost = items_cost(n as u32, packed);
     if n <= SORTED_NODE {
@@ -209,8 +218,8 @@ fn build_at(
                 );
             }
             _ if fits => {
-                slots[0] = Node::leaf(node_box, first as u32, n as u16);
-                return;
+                slots[0] = Node::leaf(node_box, first as u32, n as u16).to_words();
+                return 1;
             }
             _ => {}
         }
@@ -222,36 +231,36 @@ fn build_at(
         }
         // A leaf is cheaper, and may be one.
         Some(_) => {
-            slots[0] = Node::leaf(node_box, first as u32, n as u16);
-            return;
+            slots[0] = Node::leaf(node_box, first as u32, n as u16).to_words();
+            return 1;
         }
         // All centroids coincide: nothing separates the items.
         None if fits && n <= 64 => {
-            slots[0] = Node::leaf(node_box, first as u32, n as u16);
-            return;
+            slots[0] = Node::leaf(node_box, first as u32, n as u16).to_words();
+            return 1;
         }
         None => (0, n / 2, None),
     };
     split_at(
         items, first, depth, slots, base, node_box, axis, mid, packed, children,
-    );
+    )
 }
 
 /// Writes an inner node whose children are `items[..mid]` and `items[mid..]`, and builds
-/// them (in parallel when large).
+/// them (in parallel when large); returns the subtree's node count.
 #[allow(clippy::too_many_arguments)]
 fn split_at(
     items: &mut [Item],
     first: usize,
     depth: usize,
-    slots: &mut [Node],
+    slots: &mut [[u32; 8]],
     base: usize,
     node_box: Aabb,
     axis: usize,
     mid: usize,
     packed: bool,
     children: Option<(Bounds, Bounds)>,
-) {
+) -> usize {
     let n = items.len();
     let (lo_items, hi_items) = items.split_at_mut(mid);
     let (lo_bounds, hi_bounds) =
@@ -259,20 +268,23 @@ fn split_at(
     let (lo_slots, hi_slots) = slots[1..].split_at_mut(2 * mid - 1);
     let second = base + 2 * mid;
     let (lo_base, hi_base) = (base + 1, second);
-    let go = |items: &mut [Item], first: usize, slots: &mut [Node], base: usize, b: &Bounds| {
-        build_at(items, first, b, depth + 1, slots, base, packed);
+    let go = |items: &mut [Item], first: usize, slots: &mut [[u32; 8]], base: usize, b: &Bounds| {
+        build_at(items, first, b, depth + 1, slots, base, packed)
     };
-    if n >= PARALLEL_THRESHOLD {
+    let (lo_used, hi_used) = if n >= PARALLEL_THRESHOLD {
         rayon::join(
             || go(lo_items, first, lo_slots, lo_base, &lo_bounds),
             || go(hi_items, first + mid, hi_slots, hi_base, &hi_bounds),
-        );
+        )
     } else {
-        go(lo_items, first, lo_slots, lo_base, &lo_bounds);
-        go(hi_items, first + mid, hi_slots, hi_base, &hi_bounds);
-    }
+        (
+            go(lo_items, first, lo_slots, lo_base, &lo_bounds),
+            go(hi_items, first + mid, hi_slots, hi_base, &hi_bounds),
+        )
+    };
     // The root's slot comes before both children's ranges.
-    slots[0] = Node::inner(node_box, second as u32, axis as u8);
+    slots[0] = Node::inner(node_box, second as u32, axis as u8).to_words();
+    1 + lo_used + hi_used
 }
 
 /// Nodes of at most this many items are split by sorting instead of binning.
@@ -540,10 +552,15 @@ mod tests {
                 .map(|n| n.count as usize)
                 .sum();
             assert_eq!(leaf_items, n);
-            assert!(
-                nodes.iter().all(|n| !is_unused(n)),
-                "gaps left after compaction"
+            assert_eq!(
+                nodes.len(),
+                2 * nodes.iter().filter(|n| n.is_leaf()).count() - 1,
+                "a binary tree without gaps"
             );
+            for (i, node) in nodes.iter().enumerate() {
+                let second = node.offset as usize;
+                assert!(node.is_leaf() || (second > i + 1 && second < nodes.len()));
+            }
         }
     }
 
