@@ -221,19 +221,24 @@ pub fn run(args: &RenderArgs) -> Outcome {
         return Outcome::Error;
     }
     let write_s = t.elapsed().as_secs_f64();
+    let rays = rendered.counts;
+    let bvh = accel.stats();
+    let (width, height) = (scene.image.width, scene.image.height);
+    let (samples, adaptive) = (scene.image.samples, scene.image.adaptive);
+    release_in_background((scene, accel, rendered));
 
     let stats = RenderStats {
         scene: args.scene.display().to_string(),
         output: output.display().to_string(),
-        width: scene.image.width,
-        height: scene.image.height,
-        samples: scene.image.samples,
-        adaptive_finest: scene.image.adaptive.map(|a| a.finest(scene.image.samples)),
+        width,
+        height,
+        samples,
+        adaptive_finest: adaptive.map(|a| a.finest(samples)),
         region: part.then_some(region),
         threads: threads.unwrap_or_else(rayon::current_num_threads),
-        rays: rendered.counts,
+        rays,
         numerics,
-        bvh: accel.stats(),
+        bvh,
         time: PhaseTimes {
             load_s,
             build_s,
@@ -270,6 +275,19 @@ pub fn run(args: &RenderArgs) -> Outcome {
         eprintln!("{}", summary_line(&stats));
     }
     Outcome::Success
+}
+
+/// Gives the scene, its trees and the image back to the allocator on a thread of their
+/// own: a big mesh's hundred-odd megabytes took 5-8 ms to unmap at the end of `run`, on
+/// the path to the process's exit, which does not wait for that thread (the memory is the
+/// system's again either way). In a long-lived caller the thread simply frees them.
+fn release_in_background<T: Send + 'static>(value: T) {
+    let spawned = std::thread::Builder::new()
+        .name("ronray-release".into())
+        .spawn(move || drop(value));
+    // Without a thread (resources exhausted) the value was dropped here by the failed
+    // spawn's closure, which is correct, only slower.
+    drop(spawned);
 }
 
 /// The line a successful render prints on standard error, such as
