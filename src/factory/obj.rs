@@ -526,7 +526,67 @@ fn corner_index(w: &str) -> Option<i64> {
         Some(i) => &w[..i],
         None => w,
     };
-    head.parse().ok()
+    parse_integer(head)
+}
+
+/// `w` as `i64`'s parser reads it. Plain runs of up to 18 digits, optionally signed (all
+/// an OBJ writer emits), are read directly; anything else goes to the standard parser.
+#[inline]
+fn parse_integer(w: &str) -> Option<i64> {
+    let b = w.as_bytes();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    if digits.is_empty() || digits.len() > 18 {
+        return w.parse().ok();
+    }
+    let mut m = 0i64;
+    for &c in digits {
+        if !c.is_ascii_digit() {
+            return w.parse().ok();
+        }
+        m = m * 10 + i64::from(c - b'0');
+    }
+    Some(if negative { -m } else { m })
+}
+
+/// `w` as `f32`'s parser reads it (the nearest `f32`, ties to even).
+///
+/// The common form, an optional sign and digits with an optional point among them, is
+/// read directly when the digits make an integer `m` of at most 2^24 with `k <= 10` of
+/// them after the point: then `m` and `10^k` are exact `f32`s, so the one rounding of
+/// `m / 10^k` is the nearest `f32` to the decimal (Clinger's fast path, which the standard
+/// parser takes too). Everything else (exponents, `inf`, `nan`, long mantissas) goes to
+/// the standard parser.
+#[inline]
+fn parse_coordinate(w: &str) -> Option<f32> {
+    const POW10: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+    let b = w.as_bytes();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    // At most 19 digits keep `m` within a u64; a longer number goes to the standard parser.
+    let (mut m, mut count, mut point) = (0u64, 0usize, None);
+    for (i, &c) in digits.iter().enumerate() {
+        match c {
+            b'0'..=b'9' if count < 19 => {
+                m = m * 10 + u64::from(c - b'0');
+                count += 1;
+            }
+            b'.' if point.is_none() => point = Some(i),
+            _ => return w.parse().ok(),
+        }
+    }
+    let after = point.map_or(0, |p| digits.len() - 1 - p);
+    if count == 0 || m > 1 << 24 || after >= POW10.len() {
+        return w.parse().ok();
+    }
+    let v = m as f32 / POW10[after];
+    Some(if negative { -v } else { v })
 }
 
 /// What a chunk holds: its vertices (transformed), normals and texture coordinates (when
@@ -808,7 +868,7 @@ fn parse_vertex<'a>(
                 "expected a coordinate here",
             ));
         };
-        *slot = w.parse().map_err(|_| {
+        *slot = parse_coordinate(w).ok_or_else(|| {
             (
                 Some(k + 1),
                 format!("vertex coordinate {} is not a number, found `{w}`", k + 1),
@@ -1256,6 +1316,77 @@ mod tests {
                 (vertices, triangles, 0),
                 "{file}"
             );
+        }
+    }
+
+    #[test]
+    fn numbers_read_as_the_standard_parsers_read_them() {
+        let mut rng = crate::rng::Rng::seeded(17);
+        let mut words: Vec<String> = [
+            "0",
+            "-0",
+            "+0",
+            "-0.000000",
+            "1.",
+            ".5",
+            "-.5",
+            "+.25",
+            "16777216",
+            "16777217",
+            "0.16777217",
+            "-16777216.0",
+            "0.0000000001",
+            "0.00000000001",
+            "1e3",
+            "-2.5E-3",
+            "inf",
+            "-inf",
+            "NaN",
+            "nan",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.2.3",
+            "1-2",
+            "0x10",
+            "--1",
+            "00000000000000000000000001",
+            "12345678901234567890",
+            "3.4028235e38",
+            "1,5",
+        ]
+        .iter()
+        .map(|w| (*w).to_owned())
+        .collect();
+        for _ in 0..20_000 {
+            let x = (rng.f64() - 0.5) * 10f64.powi((rng.u64() % 12) as i32 - 4);
+            let digits = (rng.u64() % 12) as usize;
+            words.push(format!("{x:.digits$}"));
+            words.push(format!("{}", x as f32));
+        }
+        for w in &words {
+            let ours = parse_coordinate(w).map(f32::to_bits);
+            let std = w.parse::<f32>().ok().map(f32::to_bits);
+            assert_eq!(ours, std, "`{w}`");
+        }
+        let mut ints: Vec<String> = ["0", "-0", "+7", "-12", "", "-", "+", "1/2", "1.0", "x"]
+            .iter()
+            .map(|w| (*w).to_owned())
+            .collect();
+        ints.extend(
+            [
+                "999999999999999999",
+                "9999999999999999999",
+                "-9223372036854775808",
+            ]
+            .map(String::from),
+        );
+        for _ in 0..2_000 {
+            ints.push(format!("{}", rng.u64() as i64 >> (rng.u64() % 64)));
+        }
+        for w in &ints {
+            assert_eq!(parse_integer(w), w.parse::<i64>().ok(), "`{w}`");
         }
     }
 
