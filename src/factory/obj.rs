@@ -463,10 +463,7 @@ impl<'a> Iterator for Lines<'a> {
         if self.pos >= bytes.len() {
             return None;
         }
-        let end = bytes[self.pos..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |i| self.pos + i);
+        let end = memchr::memchr(b'\n', &bytes[self.pos..]).map_or(bytes.len(), |i| self.pos + i);
         // `\n` is ASCII, so both ends are char boundaries.
         let line = &self.text[self.pos..end];
         self.pos = end + 1;
@@ -495,7 +492,7 @@ impl Counts {
 fn count_elements(text: &str) -> Counts {
     let mut c = Counts::default();
     for line in lines(text) {
-        let b = line.trim_start().as_bytes();
+        let b = trim_start(line).as_bytes();
         if b.first() != Some(&b'v') {
             continue;
         }
@@ -508,6 +505,22 @@ fn count_elements(text: &str) -> Counts {
         }
     }
     c
+}
+
+/// `line.trim_start()`, with the common case (leading ASCII) done bytewise: `char`'s
+/// whitespace among ASCII is the space, `\t`, `\n`, vertical tab, form feed and `\r`.
+#[inline]
+fn trim_start(line: &str) -> &str {
+    let b = line.as_bytes();
+    let lead = b
+        .iter()
+        .position(|&c| !matches!(c, b' ' | b'\t' | b'\n' | 0x0b | 0x0c | b'\r'))
+        .unwrap_or(b.len());
+    if b.get(lead).is_some_and(|&c| !c.is_ascii()) {
+        return line.trim_start();
+    }
+    // `lead` follows only ASCII bytes, so it is a char boundary.
+    &line[lead..]
 }
 
 /// The line without its comment: everything from the first `#` on.
@@ -561,9 +574,9 @@ fn parse_integer(w: &str) -> Option<i64> {
 /// parser takes too). Everything else (exponents, `inf`, `nan`, long mantissas) goes to
 /// the standard parser.
 #[inline]
-fn parse_coordinate(w: &str) -> Option<f32> {
+fn parse_coordinate(b: &[u8]) -> Option<f32> {
     const POW10: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
-    let b = w.as_bytes();
+    let standard = || std::str::from_utf8(b).ok()?.parse().ok();
     let (negative, digits) = match b.first() {
         Some(b'-') => (true, &b[1..]),
         Some(b'+') => (false, &b[1..]),
@@ -578,12 +591,12 @@ fn parse_coordinate(w: &str) -> Option<f32> {
                 count += 1;
             }
             b'.' if point.is_none() => point = Some(i),
-            _ => return w.parse().ok(),
+            _ => return standard(),
         }
     }
     let after = point.map_or(0, |p| digits.len() - 1 - p);
     if count == 0 || m > 1 << 24 || after >= POW10.len() {
-        return w.parse().ok();
+        return standard();
     }
     let v = m as f32 / POW10[after];
     Some(if negative { -v } else { v })
@@ -712,7 +725,31 @@ fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
     let mut corners: Vec<u32> = Vec::with_capacity(8);
     let mut corner_vn: Vec<u32> = Vec::with_capacity(8);
     let mut corner_vt: Vec<u32> = Vec::with_capacity(8);
+    let plain_faces = !read_vn && !read_vt;
     for (i, line) in lines(text).enumerate() {
+        // The plain forms first (what the general reading below makes of them, without
+        // its comment search and word iterator): `v x y z` of plain decimals whose point is
+        // finite, and, when no normals or UVs are read, `f` of in-range 1-based indices.
+        match line.as_bytes() {
+            [b'v', b' ', rest @ ..] => {
+                if let Some(p) = plain_vertex(rest) {
+                    let q = p * scale + offset;
+                    if q.is_finite() {
+                        out.vertices.push(q);
+                        continue;
+                    }
+                }
+            }
+            [b'f', b' ', rest @ ..] if plain_faces => {
+                if plain_face(rest, total.v, &mut corners) {
+                    for k in 1..corners.len() - 1 {
+                        out.faces.push([corners[0], corners[k], corners[k + 1]]);
+                    }
+                    continue;
+                }
+            }
+            _ => {}
+        }
         let mut words = strip_comment(line).split_ascii_whitespace();
         match words.next() {
             Some("v") => {
@@ -854,6 +891,68 @@ fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
     Ok(out)
 }
 
+/// The next word of `b` from `*pos` on, split at ASCII whitespace as
+/// `split_ascii_whitespace` splits (`None` at the end).
+#[inline]
+fn next_word<'a>(b: &'a [u8], pos: &mut usize) -> Option<&'a [u8]> {
+    let mut i = *pos;
+    while i < b.len() && b[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    if i == b.len() {
+        *pos = i;
+        return None;
+    }
+    let start = i;
+    while i < b.len() && !b[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    *pos = i;
+    Some(&b[start..i])
+}
+
+/// The words after `v ` when they are exactly three plain decimals (no comment, weight or
+/// colour): the point [`parse_vertex`] reads from them. `None` for anything else, which
+/// the general reading then reads (or reports).
+#[inline]
+fn plain_vertex(rest: &[u8]) -> Option<Vec3> {
+    let mut pos = 0;
+    let mut p = [0f32; 3];
+    for slot in &mut p {
+        let w = next_word(rest, &mut pos)?;
+        if w.contains(&b'#') {
+            return None;
+        }
+        *slot = parse_coordinate(w)?;
+    }
+    next_word(rest, &mut pos)
+        .is_none()
+        .then(|| Vec3::from_array(p))
+}
+
+/// Fills `corners` with the 0-based vertices of the words after `f ` when they are at
+/// least three plain positive indices of at most `total`, the file's vertex count (no
+/// comment, `/` or sign), and says whether they were; the general reading takes every
+/// other line.
+#[inline]
+fn plain_face(rest: &[u8], total: usize, corners: &mut Vec<u32>) -> bool {
+    corners.clear();
+    let mut pos = 0;
+    while let Some(w) = next_word(rest, &mut pos) {
+        if w.len() > 18 || !w.iter().all(u8::is_ascii_digit) {
+            return false;
+        }
+        let index = w
+            .iter()
+            .fold(0usize, |m, &c| m * 10 + usize::from(c - b'0'));
+        if index == 0 || index > total {
+            return false;
+        }
+        corners.push((index - 1) as u32);
+    }
+    corners.len() >= 3
+}
+
 /// `x y z`, optionally followed by a weight `w` (the point is divided by it) or a colour
 /// `r g b` (ignored), as OBJ allows.
 fn parse_vertex<'a>(
@@ -868,7 +967,7 @@ fn parse_vertex<'a>(
                 "expected a coordinate here",
             ));
         };
-        *slot = parse_coordinate(w).ok_or_else(|| {
+        *slot = parse_coordinate(w.as_bytes()).ok_or_else(|| {
             (
                 Some(k + 1),
                 format!("vertex coordinate {} is not a number, found `{w}`", k + 1),
@@ -1366,7 +1465,7 @@ mod tests {
             words.push(format!("{}", x as f32));
         }
         for w in &words {
-            let ours = parse_coordinate(w).map(f32::to_bits);
+            let ours = parse_coordinate(w.as_bytes()).map(f32::to_bits);
             let std = w.parse::<f32>().ok().map(f32::to_bits);
             assert_eq!(ours, std, "`{w}`");
         }
@@ -1387,6 +1486,26 @@ mod tests {
         }
         for w in &ints {
             assert_eq!(parse_integer(w), w.parse::<i64>().ok(), "`{w}`");
+        }
+    }
+
+    #[test]
+    fn leading_whitespace_is_trimmed_as_str_trims_it() {
+        for line in [
+            "",
+            " ",
+            "v 1",
+            "  \tv",
+            "\x0b\x0cvn",
+            "\r\nvt",
+            "\u{a0}v",
+            " \u{2003}v 1",
+            "\u{85}x",
+            "é",
+            " é",
+            "\x1fv",
+        ] {
+            assert_eq!(trim_start(line), line.trim_start(), "{line:?}");
         }
     }
 
