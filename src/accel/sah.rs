@@ -146,37 +146,43 @@ pub(crate) fn build(
         .map(Item::index)
         .collect_into_vec(&mut order);
     drop(items);
-    (gather(&slots, used), order)
+    (gather(slots, used), order)
 }
 
 /// The `used` nodes written into `slots` by [`build_at`], in slot order (depth first),
-/// second-child links renumbered. Each node is found from the one before it, and the
-/// second child of a node is reached after the whole subtree of its first child, so the
-/// nodes still waiting for theirs form a stack (at most the tree's depth).
-fn gather(slots: &[[u32; 8]], used: usize) -> Vec<Node> {
-    let mut nodes: Vec<Node> = Vec::with_capacity(used);
-    // (index of an inner node in `nodes`, slot of its second child)
+/// second-child links renumbered, moved to the front of the same array (and then read as
+/// nodes in place: the array and the nodes have one layout), so no second array of nodes
+/// is ever held beside it. Each node is found from the one before it, and the second
+/// child of a node is reached after the whole subtree of its first child, so the nodes
+/// still waiting for theirs form a stack (at most the tree's depth).
+fn gather(mut slots: Vec<[u32; 8]>, used: usize) -> Vec<Node> {
+    // (index of an inner node among the gathered, slot of its second child)
     let mut waiting: Vec<(usize, usize)> = Vec::new();
-    let mut r = 0;
+    let (mut r, mut w) = (0, 0);
     while r < slots.len() {
         let node = Node::from_words(slots[r]);
-        let w = nodes.len();
         if let Some(&(parent, slot)) = waiting.last()
             && slot == r
         {
-            nodes[parent].offset = w as u32;
+            // `parent < w <= r`: that slot was gathered already and is not read again.
+            let mut p = Node::from_words(slots[parent]);
+            p.offset = w as u32;
+            slots[parent] = p.to_words();
             waiting.pop();
         }
+        slots[w] = slots[r];
         if node.is_leaf() {
             r += 2 * usize::from(node.count) - 1;
         } else {
             waiting.push((w, node.offset as usize));
             r += 1;
         }
-        nodes.push(node);
+        w += 1;
     }
-    debug_assert!(waiting.is_empty() && nodes.len() == used);
-    nodes
+    debug_assert!(waiting.is_empty() && w == used);
+    slots.truncate(w);
+    slots.shrink_to_fit();
+    slots.into_iter().map(Node::from_words).collect()
 }
 
 /// What testing `m` items costs, in item tests.

@@ -740,13 +740,11 @@ fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
                     }
                 }
             }
-            [b'f', b' ', rest @ ..] if plain_faces => {
-                if plain_face(rest, total.v, &mut corners) {
-                    for k in 1..corners.len() - 1 {
-                        out.faces.push([corners[0], corners[k], corners[k + 1]]);
-                    }
-                    continue;
+            [b'f', b' ', rest @ ..] if plain_faces && plain_face(rest, total.v, &mut corners) => {
+                for k in 1..corners.len() - 1 {
+                    out.faces.push([corners[0], corners[k], corners[k + 1]]);
                 }
+                continue;
             }
             _ => {}
         }
