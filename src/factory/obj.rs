@@ -166,14 +166,17 @@ pub fn parse_with(
     offset: Vec3,
     settings: MeshSettings,
 ) -> Result<ObjImport, Diagnostic> {
-    let text = match std::str::from_utf8(bytes) {
-        Ok(t) => t,
-        Err(e) => return Err(not_utf8(path, bytes, e.valid_up_to())),
+    // Pass 1, per run of lines on every core: the UTF-8 check, the line count, and the
+    // vertices (and normals and texture coordinates), so that pass 2 can resolve
+    // relative indices and check every index against the file's counts.
+    let chunks = match split_lines(bytes) {
+        Ok(c) => c,
+        Err(valid) => return Err(not_utf8(path, bytes, valid)),
     };
-    let chunks = split_lines(text);
-    // Pass 1: vertices (and normals and texture coordinates) per chunk, so that pass 2
-    // can resolve relative indices and check every index against the file's counts.
-    let counts: Vec<Counts> = map_chunks(&chunks, |c| count_elements(c.text));
+    let counts: Vec<Counts> = chunks.iter().map(|c| c.counts).collect();
+    // The whole file as text, for the messages that search it (they are rare, and every
+    // run of its lines is checked to be UTF-8 already, so this cannot fail).
+    let whole_text = || std::str::from_utf8(bytes).unwrap_or_default();
     let mut total = Counts::default();
     let mut first = Vec::with_capacity(chunks.len());
     for c in &counts {
@@ -193,10 +196,18 @@ pub fn parse_with(
     });
     let mut all = Parsed::default();
     all.vertices.reserve(total.v);
+    let parsed_faces = |f: fn(&Parsed) -> usize| -> usize {
+        parsed.iter().filter_map(|r| r.as_ref().ok()).map(f).sum()
+    };
+    all.faces.reserve_exact(parsed_faces(|p| p.faces.len()));
+    all.face_normals
+        .reserve_exact(parsed_faces(|p| p.face_normals.len()));
+    all.face_uvs
+        .reserve_exact(parsed_faces(|p| p.face_uvs.len()));
     for (chunk, result) in chunks.iter().zip(parsed) {
         match result {
             Ok(p) => all.append(p),
-            Err(e) => return Err(e.locate(path, text, chunk.first_line)),
+            Err(e) => return Err(e.locate(path, whole_text(), chunk.first_line)),
         }
     }
     let Parsed {
@@ -224,16 +235,10 @@ pub fn parse_with(
             vertices[f[2] as usize],
         )
     };
+    let (all, keep) = triangles_of(&faces, &vertices);
     let mesh = if settings.normals == Normals::Flat && !settings.reads_vt() {
-        let triangles: Vec<Triangle> = faces
-            .iter()
-            .map(corners)
-            .filter(|t| !t.is_degenerate())
-            .collect();
-        Mesh::new(triangles)
+        Mesh::new(kept(all, &keep))
     } else {
-        let all: Vec<Triangle> = faces.iter().map(corners).collect();
-        let keep: Vec<bool> = all.iter().map(|t| !t.is_degenerate()).collect();
         let computed;
         let normals = match settings.normals {
             Normals::Flat => None,
@@ -253,19 +258,14 @@ pub fn parse_with(
             .reads_vt()
             .then_some((texcoords.as_slice(), face_uvs.as_slice()));
         let attrs = obj_attrs::gather(&keep, normals, uvs);
-        let triangles: Vec<Triangle> = all
-            .into_iter()
-            .zip(&keep)
-            .filter_map(|(t, k)| k.then_some(t))
-            .collect();
-        Mesh::with_attrs(triangles, attrs)
+        Mesh::with_attrs(kept(all, &keep), attrs)
     };
     let skipped_degenerate = faces.len() - mesh.len();
     let first_degenerate = if skipped_degenerate > 0 {
         faces
             .iter()
             .position(|f| corners(f).is_degenerate())
-            .and_then(|k| face_line(path, text, k))
+            .and_then(|k| face_line(path, whole_text(), k))
     } else {
         None
     };
@@ -277,6 +277,46 @@ pub fn parse_with(
         skipped_degenerate,
         first_degenerate,
     })
+}
+
+/// The triangles of `faces` (corner indices into `vertices`), and for each whether it has
+/// an area (is kept), made on every core for big meshes (on one core the million
+/// triangles of the benchmark's mesh and their f64 area test took 40 ms).
+fn triangles_of(faces: &[[u32; 3]], vertices: &[Vec3]) -> (Vec<Triangle>, Vec<bool>) {
+    use rayon::prelude::*;
+    let triangle = |f: &[u32; 3]| {
+        let t = Triangle::new(
+            vertices[f[0] as usize],
+            vertices[f[1] as usize],
+            vertices[f[2] as usize],
+        );
+        (t, !t.is_degenerate())
+    };
+    let (mut all, mut keep) = (Vec::new(), Vec::new());
+    if faces.len() < PARALLEL_FACES {
+        (all, keep) = faces.iter().map(triangle).unzip();
+    } else {
+        faces
+            .par_iter()
+            .with_min_len(PARALLEL_FACES / 4)
+            .map(triangle)
+            .unzip_into_vecs(&mut all, &mut keep);
+    }
+    (all, keep)
+}
+
+/// Meshes with fewer faces than this make their triangles on one core.
+const PARALLEL_FACES: usize = 1 << 14;
+
+/// The triangles of `all` that `keep` keeps, in order (`all` itself when it keeps all).
+fn kept(all: Vec<Triangle>, keep: &[bool]) -> Vec<Triangle> {
+    if keep.iter().all(|&k| k) {
+        return all;
+    }
+    all.into_iter()
+        .zip(keep)
+        .filter_map(|(t, &k)| k.then_some(t))
+        .collect()
 }
 
 /// The `f` line that gives triangle `k` of the file (faces are fans of `n - 2` triangles),
@@ -332,43 +372,59 @@ struct Chunk<'a> {
     text: &'a str,
     /// 1-based number of its first line.
     first_line: usize,
+    /// Its `v`, `vt` and `vn` lines.
+    counts: Counts,
 }
 
-/// Cuts the text into runs of whole lines, about one per thread (and a few more for
-/// balance); one run for small files.
-fn split_lines(text: &str) -> Vec<Chunk<'_>> {
-    let pieces = if text.len() < PARALLEL_BYTES {
+/// Cuts the file into runs of whole lines, about one per thread (and a few more for
+/// balance; one run for small files), and checks, counts and numbers them on every core.
+/// A run ends after a `\n`, which UTF-8 never uses inside a character, so the file is
+/// UTF-8 exactly when every run is, and the first invalid byte of the first run that is
+/// not is the file's first.
+///
+/// # Errors
+/// The offset of the file's first byte that is not UTF-8.
+fn split_lines(bytes: &[u8]) -> Result<Vec<Chunk<'_>>, usize> {
+    use rayon::prelude::*;
+    let pieces = if bytes.len() < PARALLEL_BYTES {
         1
     } else {
         4 * rayon::current_num_threads()
     };
-    let target = text.len() / pieces + 1;
-    let mut chunks = Vec::with_capacity(pieces);
+    let target = bytes.len() / pieces + 1;
+    let mut ranges = Vec::with_capacity(pieces);
     let mut start = 0;
-    let mut line = 1;
-    let bytes = text.as_bytes();
-    while start < text.len() {
-        let mut end = (start + target).min(text.len());
-        while end < text.len() && bytes[end - 1] != b'\n' {
+    while start < bytes.len() {
+        let mut end = (start + target).min(bytes.len());
+        while end < bytes.len() && bytes[end - 1] != b'\n' {
             end += 1;
         }
-        let piece = &text[start..end];
-        chunks.push(Chunk {
-            text: piece,
-            first_line: line,
-        });
-        line += piece.bytes().filter(|&b| b == b'\n').count();
+        ranges.push(start..end);
         start = end;
     }
-    chunks
-}
-
-fn map_chunks<T: Send>(chunks: &[Chunk<'_>], f: impl Fn(&Chunk<'_>) -> T + Sync + Send) -> Vec<T> {
-    use rayon::prelude::*;
-    if chunks.len() == 1 {
-        return vec![f(&chunks[0])];
+    let scan = |r: &std::ops::Range<usize>| {
+        let piece = &bytes[r.clone()];
+        let text = std::str::from_utf8(piece).map_err(|e| r.start + e.valid_up_to())?;
+        let lines = piece.iter().filter(|&&b| b == b'\n').count();
+        Ok((text, lines, count_elements(text)))
+    };
+    let scanned: Vec<Result<(&str, usize, Counts), usize>> = if ranges.len() == 1 {
+        vec![scan(&ranges[0])]
+    } else {
+        ranges.par_iter().map(scan).collect()
+    };
+    let mut chunks = Vec::with_capacity(scanned.len());
+    let mut line = 1;
+    for s in scanned {
+        let (text, lines, counts) = s?;
+        chunks.push(Chunk {
+            text,
+            first_line: line,
+            counts,
+        });
+        line += lines;
     }
-    chunks.par_iter().map(&f).collect()
+    Ok(chunks)
 }
 
 fn map_chunks_indexed<T: Send>(
@@ -407,10 +463,7 @@ impl<'a> Iterator for Lines<'a> {
         if self.pos >= bytes.len() {
             return None;
         }
-        let end = bytes[self.pos..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |i| self.pos + i);
+        let end = memchr::memchr(b'\n', &bytes[self.pos..]).map_or(bytes.len(), |i| self.pos + i);
         // `\n` is ASCII, so both ends are char boundaries.
         let line = &self.text[self.pos..end];
         self.pos = end + 1;
@@ -439,7 +492,7 @@ impl Counts {
 fn count_elements(text: &str) -> Counts {
     let mut c = Counts::default();
     for line in lines(text) {
-        let b = line.trim_start().as_bytes();
+        let b = trim_start(line).as_bytes();
         if b.first() != Some(&b'v') {
             continue;
         }
@@ -452,6 +505,22 @@ fn count_elements(text: &str) -> Counts {
         }
     }
     c
+}
+
+/// `line.trim_start()`, with the common case (leading ASCII) done bytewise: `char`'s
+/// whitespace among ASCII is the space, `\t`, `\n`, vertical tab, form feed and `\r`.
+#[inline]
+fn trim_start(line: &str) -> &str {
+    let b = line.as_bytes();
+    let lead = b
+        .iter()
+        .position(|&c| !matches!(c, b' ' | b'\t' | b'\n' | 0x0b | 0x0c | b'\r'))
+        .unwrap_or(b.len());
+    if b.get(lead).is_some_and(|&c| !c.is_ascii()) {
+        return line.trim_start();
+    }
+    // `lead` follows only ASCII bytes, so it is a char boundary.
+    &line[lead..]
 }
 
 /// The line without its comment: everything from the first `#` on.
@@ -470,7 +539,67 @@ fn corner_index(w: &str) -> Option<i64> {
         Some(i) => &w[..i],
         None => w,
     };
-    head.parse().ok()
+    parse_integer(head)
+}
+
+/// `w` as `i64`'s parser reads it. Plain runs of up to 18 digits, optionally signed (all
+/// an OBJ writer emits), are read directly; anything else goes to the standard parser.
+#[inline]
+fn parse_integer(w: &str) -> Option<i64> {
+    let b = w.as_bytes();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    if digits.is_empty() || digits.len() > 18 {
+        return w.parse().ok();
+    }
+    let mut m = 0i64;
+    for &c in digits {
+        if !c.is_ascii_digit() {
+            return w.parse().ok();
+        }
+        m = m * 10 + i64::from(c - b'0');
+    }
+    Some(if negative { -m } else { m })
+}
+
+/// `w` as `f32`'s parser reads it (the nearest `f32`, ties to even).
+///
+/// The common form, an optional sign and digits with an optional point among them, is
+/// read directly when the digits make an integer `m` of at most 2^24 with `k <= 10` of
+/// them after the point: then `m` and `10^k` are exact `f32`s, so the one rounding of
+/// `m / 10^k` is the nearest `f32` to the decimal (Clinger's fast path, which the standard
+/// parser takes too). Everything else (exponents, `inf`, `nan`, long mantissas) goes to
+/// the standard parser.
+#[inline]
+fn parse_coordinate(b: &[u8]) -> Option<f32> {
+    const POW10: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+    let standard = || std::str::from_utf8(b).ok()?.parse().ok();
+    let (negative, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    // At most 19 digits keep `m` within a u64; a longer number goes to the standard parser.
+    let (mut m, mut count, mut point) = (0u64, 0usize, None);
+    for (i, &c) in digits.iter().enumerate() {
+        match c {
+            b'0'..=b'9' if count < 19 => {
+                m = m * 10 + u64::from(c - b'0');
+                count += 1;
+            }
+            b'.' if point.is_none() => point = Some(i),
+            _ => return standard(),
+        }
+    }
+    let after = point.map_or(0, |p| digits.len() - 1 - p);
+    if count == 0 || m > 1 << 24 || after >= POW10.len() {
+        return standard();
+    }
+    let v = m as f32 / POW10[after];
+    Some(if negative { -v } else { v })
 }
 
 /// What a chunk holds: its vertices (transformed), normals and texture coordinates (when
@@ -596,7 +725,29 @@ fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
     let mut corners: Vec<u32> = Vec::with_capacity(8);
     let mut corner_vn: Vec<u32> = Vec::with_capacity(8);
     let mut corner_vt: Vec<u32> = Vec::with_capacity(8);
+    let plain_faces = !read_vn && !read_vt;
     for (i, line) in lines(text).enumerate() {
+        // The plain forms first (what the general reading below makes of them, without
+        // its comment search and word iterator): `v x y z` of plain decimals whose point is
+        // finite, and, when no normals or UVs are read, `f` of in-range 1-based indices.
+        match line.as_bytes() {
+            [b'v', b' ', rest @ ..] => {
+                if let Some(p) = plain_vertex(rest) {
+                    let q = p * scale + offset;
+                    if q.is_finite() {
+                        out.vertices.push(q);
+                        continue;
+                    }
+                }
+            }
+            [b'f', b' ', rest @ ..] if plain_faces && plain_face(rest, total.v, &mut corners) => {
+                for k in 1..corners.len() - 1 {
+                    out.faces.push([corners[0], corners[k], corners[k + 1]]);
+                }
+                continue;
+            }
+            _ => {}
+        }
         let mut words = strip_comment(line).split_ascii_whitespace();
         match words.next() {
             Some("v") => {
@@ -738,6 +889,68 @@ fn parse_chunk(text: &str, ctx: &ChunkContext) -> Result<Parsed, LineError> {
     Ok(out)
 }
 
+/// The next word of `b` from `*pos` on, split at ASCII whitespace as
+/// `split_ascii_whitespace` splits (`None` at the end).
+#[inline]
+fn next_word<'a>(b: &'a [u8], pos: &mut usize) -> Option<&'a [u8]> {
+    let mut i = *pos;
+    while i < b.len() && b[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    if i == b.len() {
+        *pos = i;
+        return None;
+    }
+    let start = i;
+    while i < b.len() && !b[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    *pos = i;
+    Some(&b[start..i])
+}
+
+/// The words after `v ` when they are exactly three plain decimals (no comment, weight or
+/// colour): the point [`parse_vertex`] reads from them. `None` for anything else, which
+/// the general reading then reads (or reports).
+#[inline]
+fn plain_vertex(rest: &[u8]) -> Option<Vec3> {
+    let mut pos = 0;
+    let mut p = [0f32; 3];
+    for slot in &mut p {
+        let w = next_word(rest, &mut pos)?;
+        if w.contains(&b'#') {
+            return None;
+        }
+        *slot = parse_coordinate(w)?;
+    }
+    next_word(rest, &mut pos)
+        .is_none()
+        .then(|| Vec3::from_array(p))
+}
+
+/// Fills `corners` with the 0-based vertices of the words after `f ` when they are at
+/// least three plain positive indices of at most `total`, the file's vertex count (no
+/// comment, `/` or sign), and says whether they were; the general reading takes every
+/// other line.
+#[inline]
+fn plain_face(rest: &[u8], total: usize, corners: &mut Vec<u32>) -> bool {
+    corners.clear();
+    let mut pos = 0;
+    while let Some(w) = next_word(rest, &mut pos) {
+        if w.len() > 18 || !w.iter().all(u8::is_ascii_digit) {
+            return false;
+        }
+        let index = w
+            .iter()
+            .fold(0usize, |m, &c| m * 10 + usize::from(c - b'0'));
+        if index == 0 || index > total {
+            return false;
+        }
+        corners.push((index - 1) as u32);
+    }
+    corners.len() >= 3
+}
+
 /// `x y z`, optionally followed by a weight `w` (the point is divided by it) or a colour
 /// `r g b` (ignored), as OBJ allows.
 fn parse_vertex<'a>(
@@ -752,7 +965,7 @@ fn parse_vertex<'a>(
                 "expected a coordinate here",
             ));
         };
-        *slot = w.parse().map_err(|_| {
+        *slot = parse_coordinate(w.as_bytes()).ok_or_else(|| {
             (
                 Some(k + 1),
                 format!("vertex coordinate {} is not a number, found `{w}`", k + 1),
@@ -1200,6 +1413,97 @@ mod tests {
                 (vertices, triangles, 0),
                 "{file}"
             );
+        }
+    }
+
+    #[test]
+    fn numbers_read_as_the_standard_parsers_read_them() {
+        let mut rng = crate::rng::Rng::seeded(17);
+        let mut words: Vec<String> = [
+            "0",
+            "-0",
+            "+0",
+            "-0.000000",
+            "1.",
+            ".5",
+            "-.5",
+            "+.25",
+            "16777216",
+            "16777217",
+            "0.16777217",
+            "-16777216.0",
+            "0.0000000001",
+            "0.00000000001",
+            "1e3",
+            "-2.5E-3",
+            "inf",
+            "-inf",
+            "NaN",
+            "nan",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.2.3",
+            "1-2",
+            "0x10",
+            "--1",
+            "00000000000000000000000001",
+            "12345678901234567890",
+            "3.4028235e38",
+            "1,5",
+        ]
+        .iter()
+        .map(|w| (*w).to_owned())
+        .collect();
+        for _ in 0..20_000 {
+            let x = (rng.f64() - 0.5) * 10f64.powi((rng.u64() % 12) as i32 - 4);
+            let digits = (rng.u64() % 12) as usize;
+            words.push(format!("{x:.digits$}"));
+            words.push(format!("{}", x as f32));
+        }
+        for w in &words {
+            let ours = parse_coordinate(w.as_bytes()).map(f32::to_bits);
+            let std = w.parse::<f32>().ok().map(f32::to_bits);
+            assert_eq!(ours, std, "`{w}`");
+        }
+        let mut ints: Vec<String> = ["0", "-0", "+7", "-12", "", "-", "+", "1/2", "1.0", "x"]
+            .iter()
+            .map(|w| (*w).to_owned())
+            .collect();
+        ints.extend(
+            [
+                "999999999999999999",
+                "9999999999999999999",
+                "-9223372036854775808",
+            ]
+            .map(String::from),
+        );
+        for _ in 0..2_000 {
+            ints.push(format!("{}", rng.u64() as i64 >> (rng.u64() % 64)));
+        }
+        for w in &ints {
+            assert_eq!(parse_integer(w), w.parse::<i64>().ok(), "`{w}`");
+        }
+    }
+
+    #[test]
+    fn leading_whitespace_is_trimmed_as_str_trims_it() {
+        for line in [
+            "",
+            " ",
+            "v 1",
+            "  \tv",
+            "\x0b\x0cvn",
+            "\r\nvt",
+            "\u{a0}v",
+            " \u{2003}v 1",
+            "\u{85}x",
+            "é",
+            " é",
+            "\x1fv",
+        ] {
+            assert_eq!(trim_start(line), line.trim_start(), "{line:?}");
         }
     }
 
