@@ -134,17 +134,14 @@ impl Aabb {
             };
             let near = (lo - o) * inv * (1.0 - 2.0 * gamma(3));
             let far = (hi - o) * inv * (1.0 + 2.0 * gamma(3));
-            // A NaN slab compares false and leaves the interval alone, as `max`/`min`
-            // would (they return the non-NaN operand). Written as comparisons, each is one
-            // `maxss`/`minss`: `f32::max` adds a NaN check and a blend to each (six per
-            // box, on every shadow ray's way into a mesh). Only the sign of a zero bound
-            // may differ from `max`'s, which no comparison sees.
-            if near > t0 {
-                t0 = near;
-            }
-            if far < t1 {
-                t1 = far;
-            }
+            // `max`/`min` return the non-NaN operand: a NaN slab leaves the interval alone.
+            // (Written as `if near > t0` comparisons this is fewer instructions, but LLVM
+            // then packs the near and far steps into SSE registers whose spare lanes hold
+            // whatever sits beside the box in memory, such as a small integer, which reads
+            // as a subnormal float: the multiply's microcode assist on every box test made
+            // spheres-planes 1.35x slower in one build (issue 17, fourth round).)
+            t0 = t0.max(near);
+            t1 = t1.min(far);
         }
         (t0 <= t1).then_some((t0, t1))
     }
