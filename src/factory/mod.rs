@@ -13,6 +13,7 @@
 //! loader gives them a line and column.
 
 pub(crate) mod camera;
+mod decimal;
 pub mod obj;
 pub mod obj_attrs;
 pub(crate) mod spheres;

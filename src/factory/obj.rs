@@ -17,6 +17,7 @@
 //! checks that both read the same triangles, normals and texture coordinates from the
 //! same files.
 
+use super::decimal::{PlainDecimal, plain_decimal};
 use super::obj_attrs::{self, MeshSettings, Normals};
 use super::{Diagnostic, Location, num, vec3};
 use crate::error::ErrorKind;
@@ -577,25 +578,15 @@ fn parse_integer(w: &str) -> Option<i64> {
 fn parse_coordinate(b: &[u8]) -> Option<f32> {
     const POW10: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
     let standard = || std::str::from_utf8(b).ok()?.parse().ok();
-    let (negative, digits) = match b.first() {
-        Some(b'-') => (true, &b[1..]),
-        Some(b'+') => (false, &b[1..]),
-        _ => (false, b),
+    let Some(PlainDecimal {
+        negative,
+        mantissa: m,
+        after,
+    }) = plain_decimal(b)
+    else {
+        return standard();
     };
-    // At most 19 digits keep `m` within a u64; a longer number goes to the standard parser.
-    let (mut m, mut count, mut point) = (0u64, 0usize, None);
-    for (i, &c) in digits.iter().enumerate() {
-        match c {
-            b'0'..=b'9' if count < 19 => {
-                m = m * 10 + u64::from(c - b'0');
-                count += 1;
-            }
-            b'.' if point.is_none() => point = Some(i),
-            _ => return standard(),
-        }
-    }
-    let after = point.map_or(0, |p| digits.len() - 1 - p);
-    if count == 0 || m > 1 << 24 || after >= POW10.len() {
+    if m > 1 << 24 || after >= POW10.len() {
         return standard();
     }
     let v = m as f32 / POW10[after];

@@ -4,6 +4,7 @@
 //! (`spheres_100k.txt`), and a RON list of 100,000 `Sphere(...)` objects takes ten times
 //! longer to read.
 
+use super::decimal::{PlainDecimal, plain_decimal};
 use super::{Diagnostic, Location};
 use crate::error::ErrorKind;
 use crate::geom::Sphere;
@@ -266,27 +267,17 @@ fn parse_number(w: &str) -> Option<f64> {
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
         1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
     ];
-    let b = w.as_bytes();
-    let (negative, digits) = match b.first() {
-        Some(b'-') => (true, &b[1..]),
-        Some(b'+') => (false, &b[1..]),
-        _ => (false, b),
+    let Some(PlainDecimal {
+        negative,
+        mantissa: m,
+        after,
+    }) = plain_decimal(w.as_bytes())
+    else {
+        return w.parse().ok();
     };
-    let (mut m, mut count, mut point) = (0u64, 0usize, None);
-    for (i, &c) in digits.iter().enumerate() {
-        match c {
-            b'0'..=b'9' if count < 19 => {
-                m = m * 10 + u64::from(c - b'0');
-                count += 1;
-            }
-            b'.' if point.is_none() => point = Some(i),
-            _ => return w.parse().ok(),
-        }
-    }
-    if count == 0 || m > 1 << 53 {
+    if m > 1 << 53 {
         return w.parse().ok();
     }
-    let after = point.map_or(0, |p| digits.len() - 1 - p);
     let v = if after == 0 {
         m as f64
     } else {
