@@ -14,7 +14,7 @@
 //! conservative), so the nearest hit is the one testing every triangle finds.
 
 use super::bvh::{Bvh, DEPTH_BOUND};
-use super::simd8::{self, BoxTest, PackLeaves, Query8, Sse};
+use super::simd8::{self, BoxTest, NearestPacks, PackLeaves, Query8, Sse};
 use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
 
@@ -241,7 +241,7 @@ impl Bvh8 {
     /// The nearest-first walk of [`Self::intersect`] over packed leaves: `leaves.nearest`
     /// at each leaf, with the pack test of the instruction set the walk runs in.
     #[inline]
-    pub(super) fn intersect_packs<K: Kernel, L: PackLeaves>(
+    pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
         &self,
         q: &RayQuery,
         stack: &mut Stack,
@@ -285,6 +285,12 @@ impl Bvh8 {
         }
         let q8 = Query8::new::<K>(q);
         simd8::any_hit_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
+    }
+
+    /// The box of the whole tree.
+    #[must_use]
+    pub(super) fn bounds(&self) -> &Aabb {
+        &self.bounds
     }
 
     /// The number of wide nodes.
@@ -343,43 +349,45 @@ impl Bvh8 {
     ) -> f32 {
         let entries = &mut stack.entries;
         let mut top = 0usize;
-        let mut node = root as usize;
-        'nodes: loop {
-            let n = &self.nodes[node];
-            let (t0, mut mask) = T::test(n, q8, t_min, t_max);
-            if mask & (mask - 1) == 0 {
-                // One child entered (or none): no sorting.
-                if mask != 0 {
-                    let lane = mask.trailing_zeros() as usize;
-                    if n.count[lane] == 0 {
-                        node = n.child[lane] as usize;
-                        continue 'nodes;
+        // The child being visited: an inner node (`count` 0) or a leaf. One place tests
+        // leaves, so that the leaf test is compiled into the walk (two call sites made
+        // the compiler keep it out of line, its ray state reloaded at every leaf).
+        let (mut child, mut count) = (root, 0u16);
+        loop {
+            if count == 0 {
+                let n = &self.nodes[child as usize];
+                let (t0, mut mask) = T::test(n, q8, t_min, t_max);
+                if mask & mask.wrapping_sub(1) == 0 {
+                    // One child entered (or none): no sorting; on with it.
+                    if mask != 0 {
+                        let lane = mask.trailing_zeros() as usize;
+                        (child, count) = (n.child[lane], n.count[lane]);
+                        continue;
                     }
-                    if let Some(t) = leaf(n.child[lane], u32::from(n.count[lane]), t_max) {
-                        t_max = t;
+                } else {
+                    // Several: onto the stack, sorted so that the nearest is on top (on a
+                    // tie, the lower lane), then on with the nearest.
+                    let base = top;
+                    while mask != 0 {
+                        let lane = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        debug_assert!(n.count[lane] != EMPTY);
+                        let e = Entry {
+                            child: n.child[lane],
+                            count: n.count[lane],
+                            t: t0[lane],
+                        };
+                        let mut j = top;
+                        while j > base && entries[j - 1].t <= e.t {
+                            entries[j] = entries[j - 1];
+                            j -= 1;
+                        }
+                        entries[j] = e;
+                        top += 1;
                     }
                 }
-            } else {
-                // Several: onto the stack, sorted so that the nearest is on top (on a tie,
-                // the lower lane), then on with the nearest.
-                let base = top;
-                while mask != 0 {
-                    let lane = mask.trailing_zeros() as usize;
-                    mask &= mask - 1;
-                    debug_assert!(n.count[lane] != EMPTY);
-                    let e = Entry {
-                        child: n.child[lane],
-                        count: n.count[lane],
-                        t: t0[lane],
-                    };
-                    let mut j = top;
-                    while j > base && entries[j - 1].t <= e.t {
-                        entries[j] = entries[j - 1];
-                        j -= 1;
-                    }
-                    entries[j] = e;
-                    top += 1;
-                }
+            } else if let Some(t) = leaf(child, u32::from(count), t_max) {
+                t_max = t;
             }
             // Next: the nearest pending child the ray may still reach before `t_max`.
             loop {
@@ -391,13 +399,8 @@ impl Bvh8 {
                 if e.t > t_max {
                     continue;
                 }
-                if e.count == 0 {
-                    node = e.child as usize;
-                    continue 'nodes;
-                }
-                if let Some(t) = leaf(e.child, u32::from(e.count), t_max) {
-                    t_max = t;
-                }
+                (child, count) = (e.child, e.count);
+                break;
             }
         }
     }

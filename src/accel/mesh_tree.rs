@@ -10,9 +10,9 @@
 
 use super::LazyTriangleRay;
 use super::bvh8::{Bvh8, Stack};
-use super::simd8::{PackLeaves, PackTest};
-use super::tri_pack::{self, PackRay, TriPack};
-use crate::geom::numerics::Kernel;
+use super::simd8::{NearestPacks, PackLeaves, PackTest};
+use super::tri_pack::{self, PackFrame, PackRay, TriPack};
+use crate::geom::numerics::{Kernel, TriangleRay};
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 use std::marker::PhantomData;
 
@@ -34,6 +34,12 @@ impl MeshBvh {
             tree,
             packs: tri_pack::packs(tris),
         }
+    }
+
+    /// The box of the mesh.
+    #[must_use]
+    pub(super) fn bounds(&self) -> &crate::geom::Aabb {
+        self.tree.bounds()
     }
 
     /// The number of packs.
@@ -66,7 +72,18 @@ impl MeshBvh {
         t_max: f32,
     ) -> Option<(u32, TriangleHit)> {
         if K::NUMERICS.watertight_triangles {
-            let mut leaves = Leaves::<K>::new(&self.packs, ray, t_min, t_max);
+            // The ray's pack form made before the walk: a walk that reaches the mesh's
+            // tree almost always reaches a leaf, and made here it is in the walk's
+            // registers from the start, not checked and reloaded at every leaf.
+            let w = ray.get();
+            let mut leaves = Nearest {
+                packs: &self.packs,
+                ray: PackRay::new(&w.watertight),
+                w,
+                t_min,
+                best: None,
+                frame: PackFrame::default(),
+            };
             self.tree
                 .intersect_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
             return leaves.best;
@@ -107,17 +124,15 @@ impl MeshBvh {
     }
 }
 
-/// The leaf tests of one ray's walk over the packs.
+/// The leaf tests of one ray's any-hit walk over the packs.
 struct Leaves<'a, 'q, K> {
     packs: &'a [TriPack],
     ray: &'a mut LazyTriangleRay<'q>,
     /// Made with the ray's watertight preparation, at the first leaf.
     pack_ray: Option<PackRay>,
     t_min: f32,
-    /// The any-hit walk's `t_max` (the nearest-hit walk passes its own at each leaf).
+    /// The walk's `t_max`.
     t_max_any: f32,
-    /// The nearest hit so far: triangle index and hit.
-    best: Option<(u32, TriangleHit)>,
     kernel: PhantomData<K>,
 }
 
@@ -130,28 +145,43 @@ impl<'a, 'q, K> Leaves<'a, 'q, K> {
             pack_ray: None,
             t_min,
             t_max_any: t_max,
-            best: None,
             kernel: PhantomData,
         }
     }
 }
 
-impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
+/// The leaf tests of one ray's nearest-hit walk over the packs (watertight kernels).
+struct Nearest<'a> {
+    packs: &'a [TriPack],
+    /// The ray's watertight preparation and its pack form.
+    w: &'a TriangleRay,
+    ray: PackRay,
+    t_min: f32,
+    /// The nearest hit so far: triangle index and hit.
+    best: Option<(u32, TriangleHit)>,
+    /// The last pack with kept lanes, in the ray's frame.
+    frame: PackFrame,
+}
+
+impl NearestPacks for Nearest<'_> {
+    /// The leaf's triangles in mesh order with the running `t_max`, as the scalar loop
+    /// tests them: the pack test drops the lanes the scalar test's first step rejects,
+    /// and each kept lane is finished by the scalar test's own finish from the values
+    /// the pack test computed for it (the same operations, so the same bits).
     #[inline(always)]
     fn nearest<T: PackTest>(&mut self, first: u32, count: u32, mut t_max: f32) -> Option<f32> {
-        let w = self.ray.get();
-        let r = *self
-            .pack_ray
-            .get_or_insert_with(|| PackRay::new(&w.watertight));
         let mut hit = None;
         for k in first / 4..=(first + count - 1) / 4 {
             let p = &self.packs[k as usize];
-            let mut lanes = T::candidates(p, &r) & tri_pack::leaf_lanes(k, first, count);
+            let mut lanes = T::candidates_framed(p, &self.ray, &mut self.frame)
+                & tri_pack::leaf_lanes(k, first, count);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                let (a, b, c) = p.corners(lane as usize);
-                if let Some(h) = K::triangle_prepared(a, b, c, w, self.t_min, t_max) {
+                if let Some(h) =
+                    self.frame
+                        .finish(lane as usize, &self.w.watertight, self.t_min, t_max)
+                {
                     t_max = h.t;
                     hit = Some(h.t);
                     self.best = Some((4 * k + lane, h));
@@ -160,7 +190,9 @@ impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
         }
         hit
     }
+}
 
+impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
     #[inline(always)]
     fn any<T: PackTest>(&mut self, first: u32, count: u32) -> bool {
         let w = self.ray.get();

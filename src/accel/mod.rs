@@ -288,6 +288,29 @@ impl Accel {
                 Some(h.t)
             });
         let meshes = &self.meshes;
+        if K::NUMERICS.safe_boxes && meshes.bvh.is_empty() {
+            // No four-wide node: the meshes are one leaf, the root, whose box is the union
+            // of theirs. Each mesh's own box is tested instead, in SSE
+            // ([`crate::geom::SseRay::enters`], the same robust test), before anything is prepared:
+            // a ray that misses every mesh costs little more than that. The same meshes
+            // in the same order with the same `t_max`: the same hit.
+            let sse = q.sse();
+            for &object in &meshes.items {
+                let enters = self.mesh_bvhs[object as usize]
+                    .as_ref()
+                    .is_some_and(|m| sse.enters(m.bounds(), t_min, t_max));
+                if !enters {
+                    continue;
+                }
+                if let Some(h) =
+                    self.intersect_mesh::<K>(objects, object, &q, &mut tri_ray, t_min, t_max, mesh8)
+                {
+                    t_max = h.t;
+                    best = Some(h);
+                }
+            }
+            return best;
+        }
         meshes
             .bvh
             .intersect::<K>(&q, top, t_min, t_max, |first, count, mut t_max| {

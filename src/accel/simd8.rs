@@ -13,7 +13,8 @@
 //! bounds: eight `f32` of a node's bounds row (aligned: rows are 32 bytes in a node
 //! aligned to 32, and the row indices a ray chooses are below 6), of a `[f32; 8]`, four of
 //! a pack's `[f32; 4]` row, the eight `u16` child counts of a node (SSE2, which every
-//! x86-64 processor has: [`zero_lanes`]). Nothing else here is `unsafe`.
+//! x86-64 processor has: [`zero_lanes`]), and the stores of four f32 into a row of a
+//! [`PackFrame`]. Nothing else here is `unsafe`.
 //!
 //! Both box tests compute the same IEEE operations in the same order (subtract, multiply,
 //! NaN replacement, `max`/`min` with the same operand order, an ordered `<=`), so they give
@@ -24,7 +25,7 @@
 #![allow(unsafe_code)]
 
 use super::bvh8::{Bvh8, Node8, Stack};
-use super::tri_pack::{self, PackRay, TriPack};
+use super::tri_pack::{self, PackFrame, PackRay, TriPack};
 use crate::geom::RayQuery;
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::gamma;
@@ -106,14 +107,23 @@ pub(super) trait BoxTest {
 pub(super) trait PackTest {
     /// The candidate lanes of `p` for the ray `r`.
     fn candidates(p: &TriPack, r: &PackRay) -> u32;
+    /// The same lanes, and the pack in the ray's frame written to `out` ([`PackFrame`])
+    /// for the scalar test's finish of the lanes kept.
+    fn candidates_framed(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32;
+}
+
+/// What a nearest-hit walk over packed leaves does at a leaf (a leaf child's `first` is
+/// its first triangle, `count` its triangle count): tests it for the nearest hit before
+/// `t_max` and returns its distance. Generic over the pack test, as [`PackLeaves`].
+pub(super) trait NearestPacks {
+    /// Tests the leaf.
+    fn nearest<T: PackTest>(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32>;
 }
 
 /// What a walk over packed leaves does at a leaf: a leaf child's `first` is its first
 /// pack, `count` its triangle count. Generic over the pack test, so that the AVX2 walk
 /// tests packs in AVX2 and the portable walk in portable code.
 pub(super) trait PackLeaves {
-    /// Tests the leaf for the nearest hit before `t_max`; returns its distance.
-    fn nearest<T: PackTest>(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32>;
     /// Whether the leaf blocks the ray.
     fn any<T: PackTest>(&mut self, first: u32, count: u32) -> bool;
 }
@@ -155,6 +165,11 @@ impl PackTest for Sse {
     #[inline(always)]
     fn candidates(p: &TriPack, r: &PackRay) -> u32 {
         tri_pack::candidates(p, r)
+    }
+
+    #[inline(always)]
+    fn candidates_framed(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
+        tri_pack::candidates_framed(p, r, out)
     }
 }
 
@@ -237,52 +252,96 @@ fn avx2_slab(
 impl PackTest for Avx2 {
     #[inline(always)]
     fn candidates(p: &TriPack, r: &PackRay) -> u32 {
-        use std::arch::x86_64::{
-            _mm_and_ps, _mm_andnot_ps, _mm_cmpeq_ps, _mm_cmpgt_ps, _mm_cmplt_ps, _mm_movemask_ps,
-            _mm_or_ps, _mm_setzero_ps,
-        };
-        // SAFETY: as in `Avx2::test` (only reached from functions compiled with AVX2,
-        // called when the processor has it); the loads in `avx2_corner` read four f32 of
-        // a `[f32; 4]` row.
+        avx2_pack_frame(p, r).0
+    }
+
+    #[inline(always)]
+    fn candidates_framed(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
+        use std::arch::x86_64::_mm_storeu_ps;
+        // SAFETY: as in `candidates`; each store writes four f32 into one `[f32; 4]` row
+        // of `out` (rows 0 to 11 of its 12).
         unsafe {
-            let (p0x, p0y) = avx2_corner(p, r, 0);
-            let (p1x, p1y) = avx2_corner(p, r, 1);
-            let (p2x, p2y) = avx2_corner(p, r, 2);
-            let e0 = avx2_edge(p1x, p2y, p1y, p2x);
-            let e1 = avx2_edge(p2x, p0y, p2y, p0x);
-            let e2 = avx2_edge(p0x, p1y, p0y, p1x);
-            let z = _mm_setzero_ps();
-            let zero = _mm_or_ps(
-                _mm_or_ps(_mm_cmpeq_ps(e0, z), _mm_cmpeq_ps(e1, z)),
-                _mm_cmpeq_ps(e2, z),
-            );
-            let neg = _mm_or_ps(
-                _mm_or_ps(_mm_cmplt_ps(e0, z), _mm_cmplt_ps(e1, z)),
-                _mm_cmplt_ps(e2, z),
-            );
-            let pos = _mm_or_ps(
-                _mm_or_ps(_mm_cmpgt_ps(e0, z), _mm_cmpgt_ps(e1, z)),
-                _mm_cmpgt_ps(e2, z),
-            );
-            let reject = _mm_movemask_ps(_mm_andnot_ps(zero, _mm_and_ps(neg, pos))) as u32;
-            !reject & 0xF
+            let (mask, corners, edges) = avx2_pack_frame(p, r);
+            // Stored whatever the mask: a branch on it is mispredicted for about a
+            // third of the packs a ray tests, twelve stores cost less.
+            let rows = out.rows.as_mut_ptr();
+            let store = |k: usize, v| _mm_storeu_ps(rows.add(k).cast::<f32>(), v);
+            let [[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]] = corners;
+            let [e0, e1, e2] = edges;
+            store(0, x0);
+            store(1, y0);
+            store(2, z0);
+            store(3, x1);
+            store(4, y1);
+            store(5, z1);
+            store(6, x2);
+            store(7, y2);
+            store(8, z2);
+            store(9, e0);
+            store(10, e1);
+            store(11, e2);
+            mask
         }
     }
 }
 
-/// Corner `c` of the four lanes, translated, permuted and sheared: `(x + sx z, y + sy z)`.
+/// The pack test in AVX: the kept lanes, the corners in the ray's frame (`x`, `y`, `z`
+/// of each) and the edge functions, four lanes each.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn avx2_corner(
+#[allow(clippy::type_complexity)]
+fn avx2_pack_frame(
     p: &TriPack,
     r: &PackRay,
-    c: usize,
-) -> (std::arch::x86_64::__m128, std::arch::x86_64::__m128) {
+) -> (
+    u32,
+    [[std::arch::x86_64::__m128; 3]; 3],
+    [std::arch::x86_64::__m128; 3],
+) {
+    use std::arch::x86_64::{
+        _mm_and_ps, _mm_andnot_ps, _mm_cmpeq_ps, _mm_cmpgt_ps, _mm_cmplt_ps, _mm_movemask_ps,
+        _mm_or_ps, _mm_setzero_ps,
+    };
+    // SAFETY: as in `PackTest for Avx2`, its only caller (only reached from functions
+    // compiled with AVX2, called when the processor has it); the loads in `avx2_corner`
+    // read four f32 of a `[f32; 4]` row.
+    unsafe {
+        let c0 = avx2_corner(p, r, 0);
+        let c1 = avx2_corner(p, r, 1);
+        let c2 = avx2_corner(p, r, 2);
+        let ([p0x, p0y, _], [p1x, p1y, _], [p2x, p2y, _]) = (c0, c1, c2);
+        let e0 = avx2_edge(p1x, p2y, p1y, p2x);
+        let e1 = avx2_edge(p2x, p0y, p2y, p0x);
+        let e2 = avx2_edge(p0x, p1y, p0y, p1x);
+        let z = _mm_setzero_ps();
+        let zero = _mm_or_ps(
+            _mm_or_ps(_mm_cmpeq_ps(e0, z), _mm_cmpeq_ps(e1, z)),
+            _mm_cmpeq_ps(e2, z),
+        );
+        let neg = _mm_or_ps(
+            _mm_or_ps(_mm_cmplt_ps(e0, z), _mm_cmplt_ps(e1, z)),
+            _mm_cmplt_ps(e2, z),
+        );
+        let pos = _mm_or_ps(
+            _mm_or_ps(_mm_cmpgt_ps(e0, z), _mm_cmpgt_ps(e1, z)),
+            _mm_cmpgt_ps(e2, z),
+        );
+        let reject = _mm_movemask_ps(_mm_andnot_ps(zero, _mm_and_ps(neg, pos))) as u32;
+        (!reject & 0xF, [c0, c1, c2], [e0, e1, e2])
+    }
+}
+
+/// Corner `c` of the four lanes, translated, permuted and sheared: `(x + sx z, y + sy z,
+/// z)`.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx2_corner(p: &TriPack, r: &PackRay, c: usize) -> [std::arch::x86_64::__m128; 3] {
     use std::arch::x86_64::{_mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_set1_ps, _mm_sub_ps};
     debug_assert!(c < 3 && r.row(c, 0) < 9 && r.row(c, 1) < 9 && r.row(c, 2) < 9);
-    // SAFETY: as in `PackTest for Avx2`, its only caller (with `c` below 3). `r.row`
-    // is below 9 (`PackRay` keeps its rows private and makes them so), so each load reads
-    // the four f32 of one of the pack's nine rows.
+    // SAFETY: as in `PackTest for Avx2`, its only caller (with `c` below 3, from
+    // `avx2_pack_frame`). `r.row(c, j)` is `3 c + k[j]` with `k[j]` below 3 (`PackRay`
+    // keeps its axes private and makes them so), so below 9: each load reads the four
+    // f32 of one of the pack's nine rows.
     unsafe {
         let rows = p.rows.as_ptr();
         let x = _mm_loadu_ps(rows.add(r.row(c, 0)).cast::<f32>());
@@ -291,10 +350,11 @@ fn avx2_corner(
         let x = _mm_sub_ps(x, _mm_set1_ps(r.o[0]));
         let y = _mm_sub_ps(y, _mm_set1_ps(r.o[1]));
         let z = _mm_sub_ps(z, _mm_set1_ps(r.o[2]));
-        (
+        [
             _mm_add_ps(x, _mm_mul_ps(_mm_set1_ps(r.sx), z)),
             _mm_add_ps(y, _mm_mul_ps(_mm_set1_ps(r.sy), z)),
-        )
+            z,
+        ]
     }
 }
 
@@ -391,7 +451,7 @@ pub(super) fn any_hit(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn intersect_packs_avx2<L: PackLeaves>(
+fn intersect_packs_avx2<L: NearestPacks>(
     bvh: &Bvh8,
     q8: &Query8,
     stack: &mut Stack,
@@ -425,7 +485,7 @@ fn any_hit_packs_avx2<L: PackLeaves>(
 /// tests in AVX2 when `avx2`, portable otherwise.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn intersect_packs<L: PackLeaves>(
+pub(super) fn intersect_packs<L: NearestPacks>(
     bvh: &Bvh8,
     avx2: bool,
     q8: &Query8,
@@ -518,5 +578,23 @@ pub(super) fn candidates_avx2(p: &TriPack, r: &PackRay) -> Option<u32> {
         }
     }
     let _ = (p, r);
+    None
+}
+
+/// The AVX2 pack test with its frame, for tests: `None` when this processor has no AVX2.
+#[cfg(test)]
+pub(super) fn candidates_framed_avx2(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> Option<u32> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2")]
+        fn run(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
+            <Avx2 as PackTest>::candidates_framed(p, r, out)
+        }
+        if has_avx2() {
+            // SAFETY: the processor has AVX2 (checked just now).
+            return Some(unsafe { run(p, r, out) });
+        }
+    }
+    let _ = (p, r, out);
     None
 }

@@ -15,8 +15,8 @@
 //! ran the filter ([`super::simd8`] chooses AVX2 or this module's portable lanes at run
 //! time; both are tested against each other and against the scalar test below).
 
-use crate::geom::Triangle;
-use crate::geom::triangle::{WatertightRay, edge};
+use crate::geom::triangle::{WatertightRay, edge, finish_watertight};
+use crate::geom::{Triangle, TriangleHit};
 use glam::Vec3;
 
 /// Four consecutive triangles of a mesh (in leaf order): pack `p` holds triangles
@@ -82,10 +82,10 @@ pub fn leaf_lanes(p: u32, first: u32, count: u32) -> u32 {
 /// into the pack rows each corner's x, y and z come from.
 #[derive(Debug, Clone, Copy)]
 pub struct PackRay {
-    /// `rows[3 * c + j]`: the row of corner `c`'s coordinate that becomes its `j`-th
-    /// (x, y, z). Private, so that every value is below 9, as [`Self::new`] makes them
-    /// (the AVX2 test relies on it for its loads).
-    rows: [usize; 9],
+    /// `k[j]`: the axis that becomes the `j`-th (x, y, z), so that corner `c`'s comes
+    /// from row `3 * c + k[j]`. Private, so that every value is below 3, as
+    /// [`Self::new`] makes them (the AVX2 test relies on it for its loads).
+    k: [usize; 3],
     /// The origin's components in that order.
     pub(super) o: [f32; 3],
     /// The shears of x and y by z.
@@ -99,22 +99,49 @@ impl PackRay {
     #[must_use]
     pub fn new(w: &WatertightRay) -> Self {
         let (k, o, sx, sy) = w.lanes();
-        let mut rows = [0; 9];
-        for c in 0..3 {
-            for j in 0..3 {
-                // `k` is a permutation of 0..3.
-                rows[3 * c + j] = 3 * c + k[j].min(2);
-            }
+        // `k` is a permutation of 0..3; the `min` only makes the bound plain to see.
+        Self {
+            k: k.map(|a| a.min(2)),
+            o,
+            sx,
+            sy,
         }
-        Self { rows, o, sx, sy }
     }
 
-    /// The row of corner `c`'s coordinate that becomes its `j`-th: always below 9.
+    /// The row of corner `c`'s coordinate that becomes its `j`-th: below 9 for `c`
+    /// below 3.
     #[inline(always)]
     #[must_use]
     pub fn row(&self, c: usize, j: usize) -> usize {
-        self.rows[3 * c + j]
+        3 * c + self.k[j]
     }
+}
+
+/// Lane `lane` of pack `p` in the frame of ray `r`: each corner translated, permuted and
+/// sheared, `(x + sx z, y + sy z, z)`, and the three edge functions ([`edge`]), with the
+/// scalar test's operations.
+#[inline(always)]
+fn lane_frame(p: &TriPack, r: &PackRay, lane: usize) -> ([[f32; 3]; 3], [f32; 3]) {
+    let corner = |c: usize| {
+        let x = p.rows[r.row(c, 0)][lane] - r.o[0];
+        let y = p.rows[r.row(c, 1)][lane] - r.o[1];
+        let z = p.rows[r.row(c, 2)][lane] - r.o[2];
+        [x + r.sx * z, y + r.sy * z, z]
+    };
+    let [p0, p1, p2] = [corner(0), corner(1), corner(2)];
+    let e0 = edge(p1[0], p2[1], p1[1], p2[0]);
+    let e1 = edge(p2[0], p0[1], p2[1], p0[0]);
+    let e2 = edge(p0[0], p1[1], p0[1], p1[0]);
+    ([p0, p1, p2], [e0, e1, e2])
+}
+
+/// Whether the edge step of the scalar test keeps a triangle with edge functions `e`:
+/// it rejects one when no edge function is 0 and they have both signs.
+#[inline(always)]
+fn kept(e: [f32; 3]) -> bool {
+    let [e0, e1, e2] = e;
+    let zero = e0 == 0.0 || e1 == 0.0 || e2 == 0.0;
+    zero || !((e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0))
 }
 
 /// The pack test lane by lane, in portable code: bit `i` set when the edge step of the
@@ -126,22 +153,71 @@ impl PackRay {
 pub fn candidates(p: &TriPack, r: &PackRay) -> u32 {
     let mut mask = 0;
     for lane in 0..4 {
-        let corner = |c: usize| {
-            let x = p.rows[r.row(c, 0)][lane] - r.o[0];
-            let y = p.rows[r.row(c, 1)][lane] - r.o[1];
-            let z = p.rows[r.row(c, 2)][lane] - r.o[2];
-            (x + r.sx * z, y + r.sy * z)
-        };
-        let (p0x, p0y) = corner(0);
-        let (p1x, p1y) = corner(1);
-        let (p2x, p2y) = corner(2);
-        let e0 = edge(p1x, p2y, p1y, p2x);
-        let e1 = edge(p2x, p0y, p2y, p0x);
-        let e2 = edge(p0x, p1y, p0y, p1x);
-        let zero = e0 == 0.0 || e1 == 0.0 || e2 == 0.0;
-        let reject =
-            !zero && (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0);
-        mask |= u32::from(!reject) << lane;
+        let (_, e) = lane_frame(p, r, lane);
+        mask |= u32::from(kept(e)) << lane;
+    }
+    mask
+}
+
+/// The four lanes of a pack in a ray's frame, as the pack test computed them: rows 0-8
+/// corner `c`'s sheared x, y and unscaled z (row `3c + j`), rows 9-11 the edge functions.
+/// The scalar test's finish ([`finish_watertight`]) takes a kept lane from here instead of
+/// repeating its first step.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(16))]
+pub struct PackFrame {
+    pub(super) rows: [[f32; 4]; 12],
+}
+
+impl Default for PackFrame {
+    fn default() -> Self {
+        Self {
+            rows: [[0.0; 4]; 12],
+        }
+    }
+}
+
+impl PackFrame {
+    /// Lane `lane`: the corners in the ray's frame and the edge functions.
+    #[inline(always)]
+    #[must_use]
+    pub fn lane(&self, lane: usize) -> ([Vec3; 3], [f32; 3]) {
+        let r = &self.rows;
+        let corner = |c: usize| Vec3::new(r[3 * c][lane], r[3 * c + 1][lane], r[3 * c + 2][lane]);
+        (
+            [corner(0), corner(1), corner(2)],
+            [r[9][lane], r[10][lane], r[11][lane]],
+        )
+    }
+
+    /// The scalar test's finish of lane `lane` (which the pack test kept) within
+    /// `[t_min, t_max]`: the hit [`crate::geom::triangle::intersect_watertight_prepared`]
+    /// finds for that triangle, bit for bit. Out of line: most leaves keep no lane, and
+    /// the walk that calls it keeps its registers for itself.
+    #[inline(never)]
+    #[must_use]
+    pub fn finish(
+        &self,
+        lane: usize,
+        w: &WatertightRay,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<TriangleHit> {
+        let (p, e) = self.lane(lane);
+        finish_watertight(p, e, w, t_min, t_max)
+    }
+}
+
+/// [`candidates`], also writing the four lanes' frame into `out`.
+#[inline(always)]
+pub fn candidates_framed(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
+    let mut mask = 0;
+    for lane in 0..4 {
+        let (c, e) = lane_frame(p, r, lane);
+        for (k, v) in c.into_iter().flatten().chain(e).enumerate() {
+            out.rows[k][lane] = v;
+        }
+        mask |= u32::from(kept(e)) << lane;
     }
     mask
 }
@@ -220,6 +296,7 @@ mod tests {
                         if let Some(avx2) = crate::accel::simd8::candidates_avx2(p, &r) {
                             assert_eq!(avx2, lanes, "scale {scale}, ray {ray:?}");
                         }
+                        check_frames(p, &r, &w, lanes, &tris[4 * k..(4 * k + 4).min(tris.len())]);
                         for lane in 0..(tris.len() - 4 * k).min(4) {
                             let (a, b, c) = p.corners(lane);
                             let t = &tris[4 * k + lane];
@@ -242,6 +319,34 @@ mod tests {
             rejected > 10_000 && kept > 1_000 && hits > 1_000,
             "{rejected} {kept} {hits}"
         );
+    }
+
+    /// The pack's frame, portable and AVX2, gives the same lanes as the pack test, the
+    /// same bits in both instruction sets, and for every kept lane the finish gives the
+    /// scalar test's answer bit for bit, over the whole range and just short of the hit.
+    fn check_frames(p: &TriPack, r: &PackRay, w: &WatertightRay, lanes: u32, tris: &[Triangle]) {
+        let mut frame = PackFrame::default();
+        assert_eq!(candidates_framed(p, r, &mut frame), lanes);
+        let mut avx2 = PackFrame::default();
+        if let Some(mask) = crate::accel::simd8::candidates_framed_avx2(p, r, &mut avx2) {
+            assert_eq!(mask, lanes);
+            for (a, b) in frame.rows.iter().flatten().zip(avx2.rows.iter().flatten()) {
+                assert_eq!(a.to_bits(), b.to_bits());
+            }
+        }
+        for (lane, t) in tris.iter().enumerate() {
+            if lanes & (1 << lane) == 0 {
+                continue;
+            }
+            let scalar = |t_max| intersect_watertight_prepared(t.a, t.b, t.c, w, 0.0, t_max);
+            let whole = scalar(f32::INFINITY);
+            assert_eq!(frame.finish(lane, w, 0.0, f32::INFINITY), whole);
+            if let Some(h) = whole {
+                let short = f32::from_bits(h.t.to_bits() - 1);
+                assert_eq!(frame.finish(lane, w, 0.0, short), scalar(short));
+                assert_eq!(frame.finish(lane, w, 0.0, h.t), Some(h));
+            }
+        }
     }
 
     #[test]

@@ -24,7 +24,7 @@ pub use bbox::Aabb;
 pub use hit::{Flat, Intersection, Shading, Smooth, SurfaceHit};
 pub use mesh::Mesh;
 pub use plane::Plane;
-pub use ray::{Ray, RayQuery};
+pub use ray::{Ray, RayQuery, SseRay};
 pub use sphere::Sphere;
 pub use triangle::{Triangle, TriangleHit};
 pub use vertex_attrs::VertexAttrs;

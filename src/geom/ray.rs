@@ -1,6 +1,8 @@
 //! Rays: an origin and a unit direction (contracts.md, "Ray").
 
-use glam::Vec3;
+use super::bbox::Aabb;
+use super::robust::gamma;
+use glam::{BVec3A, Vec3, Vec3A};
 
 /// A ray `origin + t * dir`, `t >= 0`, with `dir` of unit length.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,6 +60,54 @@ impl RayQuery {
             ],
         }
     }
+
+    /// The origin and the reciprocal direction in SSE registers, for box tests of one
+    /// box at a time ([`SseRay::enters`]). Made where it is used, so that it stays in
+    /// registers: read back from memory as vectors, values stored as scalars stall.
+    #[inline(always)]
+    #[must_use]
+    pub fn sse(&self) -> SseRay {
+        let inv = Vec3A::from(self.inv_dir);
+        SseRay {
+            origin: Vec3A::from(self.ray.origin),
+            inv,
+            neg: inv.cmplt(Vec3A::ZERO),
+        }
+    }
+}
+
+/// A ray's origin and reciprocal direction as SSE vectors ([`RayQuery::sse`]).
+#[derive(Debug, Clone, Copy)]
+pub struct SseRay {
+    origin: Vec3A,
+    inv: Vec3A,
+    /// The axes whose direction is negative: there the maximum is the near plane.
+    neg: BVec3A,
+}
+
+impl SseRay {
+    /// Whether the ray enters `b` within `[t_min, t_max]`: the robust slab test of
+    /// [`Aabb::intersect`] (on each axis the same operations, a NaN slab distance leaving
+    /// the interval alone; the same answer), its three axes in the lanes of one SSE
+    /// register instead of one after another.
+    #[inline(always)]
+    #[must_use]
+    pub fn enters(&self, b: &Aabb, t_min: f32, t_max: f32) -> bool {
+        let (lo, hi) = (Vec3A::from(b.min), Vec3A::from(b.max));
+        let near_planes = Vec3A::select(self.neg, hi, lo);
+        let far_planes = Vec3A::select(self.neg, lo, hi);
+        let near = (near_planes - self.origin) * self.inv * (1.0 - 2.0 * gamma(3));
+        let far = (far_planes - self.origin) * self.inv * (1.0 + 2.0 * gamma(3));
+        // As `f32::max`/`min` skip a NaN operand: a NaN axis becomes the identity.
+        let near = Vec3A::select(near.cmpeq(near), near, Vec3A::NEG_INFINITY);
+        let far = Vec3A::select(far.cmpeq(far), far, Vec3A::INFINITY);
+        // No NaN is left, so plain comparisons give `max`/`min` (up to the sign of a
+        // zero, which the comparison below does not see).
+        let (n, f) = (near.max_element(), far.min_element());
+        let t0 = if n > t_min { n } else { t_min };
+        let t1 = if f < t_max { f } else { t_max };
+        t0 <= t1
+    }
 }
 
 #[cfg(test)]
@@ -68,6 +118,76 @@ mod tests {
     fn at_walks_along_the_direction() {
         let r = Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::Z);
         assert_eq!(r.at(2.0), Vec3::new(1.0, 2.0, 5.0));
+    }
+
+    /// The SSE box test answers as the scalar robust test on every kind of ray: random
+    /// ones, rays inside a slab plane (a zero direction component, either sign, from an
+    /// origin on the plane: `0 * inf`), rays of NaN or infinite components, and boxes
+    /// that are flat, empty, infinite or behind the ray, with narrow and open ranges.
+    #[test]
+    fn sse_box_test_agrees_with_the_scalar_test() {
+        let mut rng = crate::rng::Rng::seeded(0x243f_6a88_85a3_08d3);
+        let mut p = |s: f32| (Vec3::new(rng.f32(), rng.f32(), rng.f32()) - 0.5) * s;
+        let mut boxes = vec![
+            Aabb::EMPTY,
+            Aabb::new(Vec3::ZERO, Vec3::ONE),
+            Aabb::new(Vec3::ZERO, Vec3::new(1.0, 0.0, 1.0)),
+            Aabb::new(Vec3::splat(f32::NEG_INFINITY), Vec3::splat(f32::INFINITY)),
+            Aabb::new(Vec3::new(-1e30, -1e-30, 5.0), Vec3::new(1e30, 1e-30, 6.0)),
+        ];
+        for _ in 0..40 {
+            let a = p(10.0);
+            boxes.push(Aabb::new(a, a + p(4.0).abs()));
+        }
+        let mut rays = Vec::new();
+        for _ in 0..400 {
+            let o = p(20.0);
+            rays.push(Ray::new(o, p(2.0).normalize_or(Vec3::X)));
+        }
+        for o in [
+            Vec3::ZERO,
+            Vec3::new(0.0, 0.5, 0.5),
+            Vec3::new(1.0, 1.0, -3.0),
+        ] {
+            for d in [
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(-0.0, 0.0, 1.0),
+                Vec3::new(0.0, -0.0, -1.0),
+                Vec3::new(0.6, -0.0, 0.8),
+                Vec3::new(f32::NAN, 0.0, 1.0),
+                Vec3::splat(f32::NAN),
+                Vec3::new(f32::INFINITY, 0.0, 0.0),
+            ] {
+                rays.push(Ray { origin: o, dir: d });
+            }
+        }
+        let ranges = [
+            (0.0, f32::INFINITY),
+            (f32::MIN_POSITIVE, 3.0),
+            (2.0, 2.0),
+            (-1.0, 0.5),
+        ];
+        let (mut entered, mut tested) = (0, 0);
+        for ray in &rays {
+            let q = RayQuery::new(*ray);
+            let sse = q.sse();
+            for b in &boxes {
+                for &(t_min, t_max) in &ranges {
+                    let want = b.intersect(&q, t_min, t_max).is_some();
+                    assert_eq!(
+                        sse.enters(b, t_min, t_max),
+                        want,
+                        "{ray:?} {b:?} {t_min} {t_max}"
+                    );
+                    entered += usize::from(want);
+                    tested += 1;
+                }
+            }
+        }
+        assert!(
+            entered > 1000 && tested - entered > 1000,
+            "{entered} of {tested}"
+        );
     }
 
     #[test]

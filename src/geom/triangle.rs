@@ -296,6 +296,25 @@ pub fn intersect_watertight_prepared(
     let e0 = edge(p1.x, p2.y, p1.y, p2.x);
     let e1 = edge(p2.x, p0.y, p2.y, p0.x);
     let e2 = edge(p0.x, p1.y, p0.y, p1.x);
+    finish_watertight([p0, p1, p2], [e0, e1, e2], w, t_min, t_max)
+}
+
+/// The rest of the watertight test, from the corners in the ray's frame (translated to
+/// its origin, permuted, x and y sheared, z not yet scaled) and the three edge functions
+/// as [`edge`] rounds them: what [`intersect_watertight_prepared`] computes first, and
+/// what a pack test of four triangles ([`crate::accel`]'s `tri_pack`) has already
+/// computed, lane by lane with the same operations, for the lanes it keeps.
+#[inline(always)]
+#[must_use]
+pub(crate) fn finish_watertight(
+    p: [Vec3; 3],
+    e: [f32; 3],
+    w: &WatertightRay,
+    t_min: f32,
+    t_max: f32,
+) -> Option<TriangleHit> {
+    let [mut p0, mut p1, mut p2] = p;
+    let [e0, e1, e2] = e;
     // An edge function that rounds to 0 in f32 is either exactly 0 (the ray through an edge)
     // or a product too small for f32: a triangle within about 1e-22 of the ray, whose
     // products of two coordinates underflow. Then all three are taken in f64, unrounded,
