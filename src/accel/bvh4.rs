@@ -274,7 +274,11 @@ impl Bvh4 {
     /// `leaf(first, count, t_max)` tests items `first..first + count` and returns the
     /// distance of a hit nearer than `t_max`, which becomes the new `t_max`. Returns the
     /// final `t_max`.
-    #[inline]
+    ///
+    /// Always inlined, so that an empty tree and a root leaf (a layer of a few objects)
+    /// cost their caller a test or two, not a call; the walk of a tree with nodes is
+    /// [`Self::walk`].
+    #[inline(always)]
     pub fn intersect<K: Kernel>(
         &self,
         q: &RayQuery,
@@ -295,6 +299,20 @@ impl Bvh4 {
             }
             return t_max;
         }
+        self.walk::<K>(q, stack, root, t_min, t_max, leaf)
+    }
+
+    /// The nearest-first walk of [`Self::intersect`] from the inner node `root`.
+    #[inline]
+    fn walk<K: Kernel>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        root: u32,
+        t_min: f32,
+        mut t_max: f32,
+        mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
+    ) -> f32 {
         let q4 = Query4::new(q);
         let entries = &mut stack.entries;
         let mut top = 0usize;

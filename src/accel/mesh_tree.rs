@@ -75,7 +75,7 @@ impl MeshBvh {
             // The ray's pack form made before the walk: a walk that reaches the mesh's
             // tree almost always reaches a leaf, and made here it is in the walk's
             // registers from the start, not checked and reloaded at every leaf.
-            let w = ray.get();
+            let w = ray.get_for(q);
             let mut leaves = Nearest {
                 packs: &self.packs,
                 ray: PackRay::new(&w.watertight),
@@ -92,7 +92,7 @@ impl MeshBvh {
         self.tree
             .intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
                 let (k, h) =
-                    super::nearest_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)?;
+                    super::nearest_triangle::<K>(tris, first, count, ray.get_for(q), t_min, t_max)?;
                 found = Some((k, h));
                 Some(h.t)
             });

@@ -211,7 +211,11 @@ impl Accel {
 
     /// The nearest hit of `ray` in `[t_min, t_max]`, exactly as testing every object (and
     /// every triangle) would find it.
-    #[inline]
+    ///
+    /// Always inlined: it is called once per camera ray, and as a call its ray, query and
+    /// running best went through memory (the bench's loop paid about 13 instructions a
+    /// ray for the call alone).
+    #[inline(always)]
     #[must_use]
     pub fn intersect<K: Kernel>(
         &self,
@@ -267,26 +271,28 @@ impl Accel {
         // mesh box never pay for it.
         let mut tri_ray = LazyTriangleRay::new(ray);
         let triangles = &self.triangles;
-        t_max = triangles
-            .bvh
-            .intersect::<K>(&q, top, t_min, t_max, |first, count, t_max| {
-                let (k, h) = nearest_triangle::<K>(
-                    &triangles.items,
-                    first,
-                    count,
-                    tri_ray.get(),
-                    t_min,
-                    t_max,
-                )?;
-                let object = triangles.objects[k as usize];
-                best = Some(Intersection {
-                    t: h.t,
-                    object,
-                    triangle: 0,
-                    bary: h.bary,
+        if !triangles.items.is_empty() {
+            t_max = triangles
+                .bvh
+                .intersect::<K>(&q, top, t_min, t_max, |first, count, t_max| {
+                    let (k, h) = nearest_triangle::<K>(
+                        &triangles.items,
+                        first,
+                        count,
+                        tri_ray.get_for(&q),
+                        t_min,
+                        t_max,
+                    )?;
+                    let object = triangles.objects[k as usize];
+                    best = Some(Intersection {
+                        t: h.t,
+                        object,
+                        triangle: 0,
+                        bary: h.bary,
+                    });
+                    Some(h.t)
                 });
-                Some(h.t)
-            });
+        }
         let meshes = &self.meshes;
         if K::NUMERICS.safe_boxes && meshes.bvh.is_empty() {
             // No four-wide node: the meshes are one leaf, the root, whose box is the union
@@ -296,15 +302,22 @@ impl Accel {
             // in the same order with the same `t_max`: the same hit.
             let sse = q.sse();
             for &object in &meshes.items {
-                let enters = self.mesh_bvhs[object as usize]
-                    .as_ref()
-                    .is_some_and(|m| sse.enters(m.bounds(), t_min, t_max));
-                if !enters {
+                let Some(bvh) = self.mesh_bvhs[object as usize].as_ref() else {
+                    continue;
+                };
+                if !sse.enters(bvh.bounds(), t_min, t_max) {
                     continue;
                 }
-                if let Some(h) =
-                    self.intersect_mesh::<K>(objects, object, &q, &mut tri_ray, t_min, t_max, mesh8)
-                {
+                if let Some(h) = Self::intersect_mesh_tree::<K>(
+                    objects,
+                    object,
+                    bvh,
+                    &q,
+                    &mut tri_ray,
+                    t_min,
+                    t_max,
+                    mesh8,
+                ) {
                     t_max = h.t;
                     best = Some(h);
                 }
@@ -347,10 +360,26 @@ impl Accel {
         t_max: f32,
         stack: &mut bvh8::Stack,
     ) -> Option<Intersection> {
+        let bvh = self.mesh_bvhs[object as usize].as_ref()?;
+        Self::intersect_mesh_tree::<K>(objects, object, bvh, q, tri_ray, t_min, t_max, stack)
+    }
+
+    /// [`Self::intersect_mesh`] with the mesh's tree `bvh` already looked up.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn intersect_mesh_tree<K: Kernel>(
+        objects: &[Object],
+        object: u32,
+        bvh: &mesh_tree::MeshBvh,
+        q: &RayQuery,
+        tri_ray: &mut LazyTriangleRay,
+        t_min: f32,
+        t_max: f32,
+        stack: &mut bvh8::Stack,
+    ) -> Option<Intersection> {
         let Shape::Mesh(mesh) = &objects[object as usize].shape else {
             return None;
         };
-        let bvh = self.mesh_bvhs[object as usize].as_ref()?;
         let (k, h) = bvh.intersect::<K>(&mesh.triangles, q, tri_ray, stack, t_min, t_max)?;
         Some(Intersection {
             t: h.t,
@@ -448,6 +477,16 @@ impl<'r> LazyTriangleRay<'r> {
     fn get(&mut self) -> &TriangleRay {
         let ray = self.ray;
         self.prepared.get_or_insert_with(|| TriangleRay::new(ray))
+    }
+
+    /// [`Self::get`] when the ray's query `q` is at hand (`q.ray` is this ray): the same
+    /// preparation, with the reciprocal `q` already holds instead of a second division
+    /// ([`TriangleRay::from_query`]).
+    #[inline(always)]
+    fn get_for(&mut self, q: &RayQuery) -> &TriangleRay {
+        debug_assert!(q.ray == *self.ray);
+        self.prepared
+            .get_or_insert_with(|| TriangleRay::from_query(q))
     }
 }
 

@@ -218,7 +218,9 @@ impl SphereTree {
     }
 
     /// The nearest sphere `ray` hits in `[t_min, t_max]`: its distance and scene object.
-    #[inline]
+    /// Always inlined into [`super::Accel::intersect`], so that a root leaf of a few
+    /// spheres costs no call.
+    #[inline(always)]
     pub(super) fn intersect<K: Kernel>(
         &self,
         q: &RayQuery,

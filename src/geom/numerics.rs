@@ -131,6 +131,17 @@ impl TriangleRay {
             watertight: WatertightRay::new(ray),
         }
     }
+
+    /// [`Self::new`] for the ray of `q` (the same values), its shear's division taken
+    /// from `q`'s reciprocal direction ([`WatertightRay::from_query`]).
+    #[inline(always)]
+    #[must_use]
+    pub fn from_query(q: &crate::geom::RayQuery) -> Self {
+        Self {
+            ray: q.ray,
+            watertight: WatertightRay::from_query(q),
+        }
+    }
 }
 
 /// A compile-time choice of [`Numerics`] for the hot path.

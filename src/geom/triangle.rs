@@ -220,6 +220,26 @@ impl WatertightRay {
         }
     }
 
+    /// [`Self::new`] for the ray of `q`, whose reciprocal direction is already computed:
+    /// `1 / d[kz]` is `q.inv_dir[kz]` (the same division, correctly rounded, so the same
+    /// bits), so the shear costs no second division.
+    #[inline(always)]
+    #[must_use]
+    pub fn from_query(q: &super::ray::RayQuery) -> Self {
+        let d = q.ray.dir;
+        let kz = d.abs().max_position();
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let sz = q.inv_dir[kz];
+        Self {
+            origin: q.ray.origin,
+            k: [kx, ky, kz],
+            sx: -d[kx] * sz,
+            sy: -d[ky] * sz,
+            sz,
+        }
+    }
+
     /// What a test of several triangles at once needs to repeat this ray's arithmetic lane
     /// by lane (`accel::tri_pack`): the permutation `k` (the axes that become x, y, z),
     /// the origin's components in that order, and the shears `sx`, `sy`.
@@ -411,6 +431,44 @@ impl Triangle {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The preparation from a ray's query is the plain one, bit for bit, on random rays
+    /// and on rays with zero (either sign), tiny, huge, infinite and NaN components.
+    #[test]
+    fn watertight_ray_from_query_is_the_plain_preparation() {
+        let bits = |w: &WatertightRay| {
+            (
+                w.origin.to_array().map(f32::to_bits),
+                w.k,
+                [w.sx, w.sy, w.sz].map(f32::to_bits),
+            )
+        };
+        let mut rng = crate::rng::Rng::seeded(0x9e37_79b9_7f4a_7c15);
+        let mut dirs: Vec<Vec3> = (0..2000)
+            .map(|_| Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5))
+            .filter_map(Vec3::try_normalize)
+            .collect();
+        for special in [0.0, -0.0, 1e-30, -1e-38, 1e30, f32::INFINITY, f32::NAN] {
+            dirs.extend([
+                Vec3::new(special, 0.6, 0.8),
+                Vec3::new(0.6, special, -0.8),
+                Vec3::new(-0.8, 0.6, special),
+                Vec3::splat(special),
+            ]);
+        }
+        for (i, d) in dirs.into_iter().enumerate() {
+            let ray = Ray {
+                origin: Vec3::new(i as f32 * 0.37, -3.0, 1e6),
+                dir: d,
+            };
+            let q = super::super::RayQuery::new(ray);
+            assert_eq!(
+                bits(&WatertightRay::from_query(&q)),
+                bits(&WatertightRay::new(&ray)),
+                "{ray:?}"
+            );
+        }
+    }
 
     fn facing_minus_z() -> Triangle {
         // In z = 0; (c-a) x (b-a) points along -z.
