@@ -12,7 +12,8 @@ use super::LazyTriangleRay;
 use super::bvh8::{Bvh8, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, PackFrame, PackRay, TriPack};
-use crate::geom::numerics::{Kernel, TriangleRay};
+use crate::geom::numerics::Kernel;
+use crate::geom::triangle::WatertightRay;
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 use std::marker::PhantomData;
 
@@ -72,14 +73,18 @@ impl MeshBvh {
         t_max: f32,
     ) -> Option<(u32, TriangleHit)> {
         if K::NUMERICS.watertight_triangles {
-            // The ray's pack form made before the walk: a walk that reaches the mesh's
-            // tree almost always reaches a leaf, and made here it is in the walk's
-            // registers from the start, not checked and reloaded at every leaf.
-            let w = ray.get_for(q);
+            // The ray's watertight and pack forms made before the walk: a walk that
+            // reaches the mesh's tree almost always reaches a leaf, and made here they
+            // are in the walk's registers from the start, not checked and reloaded at
+            // every leaf. Made from the query, in registers, not through the lazy
+            // preparation (a store, a reload and a copy of the ray the watertight test
+            // does not use); another mesh the ray enters makes them again, for less
+            // than those cost.
+            let w = WatertightRay::from_query(q);
             let mut leaves = Nearest {
                 packs: &self.packs,
-                ray: PackRay::new(&w.watertight),
-                w,
+                ray: PackRay::new(&w),
+                w: &w,
                 t_min,
                 best: None,
                 frame: PackFrame::default(),
@@ -154,7 +159,7 @@ impl<'a, 'q, K> Leaves<'a, 'q, K> {
 struct Nearest<'a> {
     packs: &'a [TriPack],
     /// The ray's watertight preparation and its pack form.
-    w: &'a TriangleRay,
+    w: &'a WatertightRay,
     ray: PackRay,
     t_min: f32,
     /// The nearest hit so far: triangle index and hit.
@@ -178,10 +183,7 @@ impl NearestPacks for Nearest<'_> {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                if let Some(h) =
-                    self.frame
-                        .finish(lane as usize, &self.w.watertight, self.t_min, t_max)
-                {
+                if let Some(h) = self.frame.finish(lane as usize, self.w, self.t_min, t_max) {
                     t_max = h.t;
                     hit = Some(h.t);
                     self.best = Some((4 * k + lane, h));

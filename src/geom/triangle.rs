@@ -227,9 +227,10 @@ impl WatertightRay {
     #[must_use]
     pub fn from_query(q: &super::ray::RayQuery) -> Self {
         let d = q.ray.dir;
-        let kz = d.abs().max_position();
-        let kx = if kz == 2 { 0 } else { kz + 1 };
-        let ky = if kx == 2 { 0 } else { kx + 1 };
+        // `kz` is below 3; the `min` makes that plain, so the table needs no check. The
+        // table holds what `new` computes: the next axis, then the one after.
+        let kz = d.abs().max_position().min(2);
+        let [kx, ky] = [[1, 2], [2, 0], [0, 1]][kz];
         let sz = q.inv_dir[kz];
         Self {
             origin: q.ray.origin,
