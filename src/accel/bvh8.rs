@@ -261,8 +261,7 @@ impl Bvh8 {
             }
             return t_max;
         }
-        let q8 = Query8::new::<K>(q);
-        simd8::intersect_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
+        simd8::intersect_packs::<K, L>(self, self.avx2, q, stack, root, t_min, t_max, leaves)
     }
 
     /// The any-hit walk of [`Self::any_hit`] over packed leaves (`leaves.any`).

@@ -52,8 +52,9 @@ pub struct Query8 {
 }
 
 impl Query8 {
-    /// Prepares `q` for the box tests of kernel `K`.
-    #[inline]
+    /// Prepares `q` for the box tests of kernel `K`. Always inlined, so that a walk that
+    /// makes it in its own body ([`intersect_packs`]) keeps it in registers.
+    #[inline(always)]
     #[must_use]
     pub fn new<K: Kernel>(q: &RayQuery) -> Self {
         let o = q.ray.origin;
@@ -449,18 +450,22 @@ pub(super) fn any_hit(
     bvh.walk_any::<Sse>(q8, stack, root, t_min, t_max, leaf)
 }
 
+/// The ray's eight-wide form is made here, inside the body compiled for AVX2, from the
+/// query: made by the caller it went through memory (its fields stored, then loaded
+/// back at the walk's start).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn intersect_packs_avx2<L: NearestPacks>(
+fn intersect_packs_avx2<K: Kernel, L: NearestPacks>(
     bvh: &Bvh8,
-    q8: &Query8,
+    q: &RayQuery,
     stack: &mut Stack,
     root: u32,
     t_min: f32,
     t_max: f32,
     leaves: &mut L,
 ) -> f32 {
-    bvh.walk::<Avx2>(q8, stack, root, t_min, t_max, |first, count, t_max| {
+    let q8 = Query8::new::<K>(q);
+    bvh.walk::<Avx2>(&q8, stack, root, t_min, t_max, |first, count, t_max| {
         leaves.nearest::<Avx2>(first, count, t_max)
     })
 }
@@ -481,14 +486,15 @@ fn any_hit_packs_avx2<L: PackLeaves>(
     })
 }
 
-/// The nearest-first walk of `bvh` over packed leaves from inner node `root`: box and pack
-/// tests in AVX2 when `avx2`, portable otherwise.
+/// The nearest-first walk of `bvh` over packed leaves from inner node `root`, for the ray
+/// of `q` with the box tests of kernel `K`: box and pack tests in AVX2 when `avx2`,
+/// portable otherwise.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn intersect_packs<L: NearestPacks>(
+pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
     bvh: &Bvh8,
     avx2: bool,
-    q8: &Query8,
+    q: &RayQuery,
     stack: &mut Stack,
     root: u32,
     t_min: f32,
@@ -498,10 +504,11 @@ pub(super) fn intersect_packs<L: NearestPacks>(
     #[cfg(target_arch = "x86_64")]
     if avx2 {
         // SAFETY: as in `intersect`.
-        return unsafe { intersect_packs_avx2(bvh, q8, stack, root, t_min, t_max, leaves) };
+        return unsafe { intersect_packs_avx2::<K, L>(bvh, q, stack, root, t_min, t_max, leaves) };
     }
     let _ = avx2;
-    bvh.walk::<Sse>(q8, stack, root, t_min, t_max, |first, count, t_max| {
+    let q8 = Query8::new::<K>(q);
+    bvh.walk::<Sse>(&q8, stack, root, t_min, t_max, |first, count, t_max| {
         leaves.nearest::<Sse>(first, count, t_max)
     })
 }
