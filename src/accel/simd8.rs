@@ -185,30 +185,49 @@ struct Avx2;
 impl BoxTest for Avx2 {
     #[inline(always)]
     fn test(n: &Node8, q: &Query8, t_min: f32, t_max: f32) -> ([f32; 8], u32) {
-        use std::arch::x86_64::{
-            _CMP_LE_OQ, _mm256_cmp_ps, _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps,
-            _mm256_set1_ps, _mm256_storeu_ps,
-        };
-        // SAFETY: only reached from functions compiled with AVX2 enabled, which are only
-        // called when the processor has it (see above); the loads read eight f32 of a
-        // `[f32; 8]` and the store writes eight into one, with no alignment required.
-        unsafe {
-            let (nx, fx) = avx2_slab(n, q, 0);
-            let (ny, fy) = avx2_slab(n, q, 1);
-            let (nz, fz) = avx2_slab(n, q, 2);
-            let t0 = _mm256_max_ps(
-                _mm256_max_ps(_mm256_max_ps(nx, ny), nz),
-                _mm256_set1_ps(t_min),
-            );
-            let t1 = _mm256_min_ps(
-                _mm256_min_ps(_mm256_min_ps(fx, fy), fz),
-                _mm256_set1_ps(t_max),
-            );
-            let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
-            let mut out = [0.0f32; 8];
-            _mm256_storeu_ps(out.as_mut_ptr(), t0);
-            (out, mask & n.lanes)
+        // One branch on `fix_nan` per node, not one per axis: each arm is the whole test
+        // with the NaN repair compiled in or out (the same operations either way).
+        if q.fix_nan {
+            avx2_test::<true>(n, q, t_min, t_max)
+        } else {
+            avx2_test::<false>(n, q, t_min, t_max)
         }
+    }
+}
+
+/// [`Avx2::test`] with the NaN repair of [`avx2_slab`] when `FIX_NAN` (the caller passes
+/// the query's `fix_nan`).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn avx2_test<const FIX_NAN: bool>(
+    n: &Node8,
+    q: &Query8,
+    t_min: f32,
+    t_max: f32,
+) -> ([f32; 8], u32) {
+    use std::arch::x86_64::{
+        _CMP_LE_OQ, _mm256_cmp_ps, _mm256_max_ps, _mm256_min_ps, _mm256_movemask_ps,
+        _mm256_set1_ps, _mm256_storeu_ps,
+    };
+    // SAFETY: only reached from functions compiled with AVX2 enabled, which are only
+    // called when the processor has it (see above); the loads read eight f32 of a
+    // `[f32; 8]` and the store writes eight into one, with no alignment required.
+    unsafe {
+        let (nx, fx) = avx2_slab::<FIX_NAN>(n, q, 0);
+        let (ny, fy) = avx2_slab::<FIX_NAN>(n, q, 1);
+        let (nz, fz) = avx2_slab::<FIX_NAN>(n, q, 2);
+        let t0 = _mm256_max_ps(
+            _mm256_max_ps(_mm256_max_ps(nx, ny), nz),
+            _mm256_set1_ps(t_min),
+        );
+        let t1 = _mm256_min_ps(
+            _mm256_min_ps(_mm256_min_ps(fx, fy), fz),
+            _mm256_set1_ps(t_max),
+        );
+        let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(t0, t1)) as u32;
+        let mut out = [0.0f32; 8];
+        _mm256_storeu_ps(out.as_mut_ptr(), t0);
+        (out, mask & n.lanes)
     }
 }
 
@@ -216,7 +235,7 @@ impl BoxTest for Avx2 {
 /// into the AVX2 body with the intrinsics it calls).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn avx2_slab(
+fn avx2_slab<const FIX_NAN: bool>(
     n: &Node8,
     q: &Query8,
     axis: usize,
@@ -226,7 +245,7 @@ fn avx2_slab(
         _mm256_set1_ps, _mm256_sub_ps,
     };
     debug_assert!(q.near[axis] < 6 && q.far[axis] < 6);
-    // SAFETY: as in `Avx2::test`, its only caller. The rows `near` and `far` are below 6
+    // SAFETY: as in `avx2_test`, its only caller. The rows `near` and `far` are below 6
     // (`Query8::new` makes them so, and its fields are private to this module), so each
     // load reads eight f32 of one row of `bounds`; a row starts at a multiple of 32 bytes
     // in a node aligned to 32 (asserted below), as the aligned load requires.
@@ -237,7 +256,7 @@ fn avx2_slab(
         let o = _mm256_set1_ps(q.origin[axis]);
         let mut near = _mm256_mul_ps(_mm256_sub_ps(lo, o), _mm256_set1_ps(q.inv_near[axis]));
         let mut far = _mm256_mul_ps(_mm256_sub_ps(hi, o), _mm256_set1_ps(q.inv_far[axis]));
-        if q.fix_nan {
+        if FIX_NAN {
             let lo = _mm256_set1_ps(f32::NEG_INFINITY);
             let hi = _mm256_set1_ps(f32::INFINITY);
             near = _mm256_blendv_ps(near, lo, _mm256_cmp_ps::<_CMP_UNORD_Q>(near, near));
