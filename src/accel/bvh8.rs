@@ -459,15 +459,12 @@ impl Bvh8 {
                     return true;
                 }
             }
+            // Only the node index is written: this walk reads nothing else of an entry.
             let mut inner = inner;
             while inner != 0 {
                 let lane = inner.trailing_zeros() as usize;
                 inner &= inner - 1;
-                entries[top] = Entry {
-                    child: n.child[lane],
-                    count: 0,
-                    t: 0.0,
-                };
+                entries[top].child = n.child[lane];
                 top += 1;
             }
             if top == 0 {

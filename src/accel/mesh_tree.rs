@@ -13,8 +13,8 @@ use super::bvh8::{Bvh8, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, PackFrame, PackRay, TriPack};
 use crate::geom::numerics::{Kernel, TriangleRay};
+use crate::geom::triangle::{WatertightRay, finish_watertight};
 use crate::geom::{RayQuery, Triangle, TriangleHit};
-use std::marker::PhantomData;
 
 /// The tree of one mesh and its packs.
 #[derive(Debug, Clone, Default)]
@@ -112,7 +112,19 @@ impl MeshBvh {
         t_max: f32,
     ) -> bool {
         if K::NUMERICS.watertight_triangles {
-            let mut leaves = Leaves::<K>::new(&self.packs, ray, t_min, t_max);
+            // Prepared before the walk, as for nearest hits: a shadow ray that reaches
+            // the mesh's tree almost always reaches a leaf (on the bench bunny 196k of
+            // 234k), and the walk then holds the pack form in its registers instead of
+            // checking for it and reloading it at every leaf.
+            let w = ray.get();
+            let mut leaves = Leaves {
+                packs: &self.packs,
+                ray: PackRay::new(&w.watertight),
+                w,
+                t_min,
+                t_max,
+                frame: PackFrame::default(),
+            };
             return self
                 .tree
                 .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
@@ -124,30 +136,17 @@ impl MeshBvh {
     }
 }
 
-/// The leaf tests of one ray's any-hit walk over the packs.
-struct Leaves<'a, 'q, K> {
+/// The leaf tests of one ray's any-hit walk over the packs (watertight kernels).
+struct Leaves<'a> {
     packs: &'a [TriPack],
-    ray: &'a mut LazyTriangleRay<'q>,
-    /// Made with the ray's watertight preparation, at the first leaf.
-    pack_ray: Option<PackRay>,
+    /// The ray's watertight preparation and its pack form.
+    w: &'a TriangleRay,
+    ray: PackRay,
     t_min: f32,
-    /// The walk's `t_max`.
-    t_max_any: f32,
-    kernel: PhantomData<K>,
-}
-
-impl<'a, 'q, K> Leaves<'a, 'q, K> {
-    /// The leaf tests of a walk over `packs` in `[t_min, t_max]`, nothing found yet.
-    fn new(packs: &'a [TriPack], ray: &'a mut LazyTriangleRay<'q>, t_min: f32, t_max: f32) -> Self {
-        Self {
-            packs,
-            ray,
-            pack_ray: None,
-            t_min,
-            t_max_any: t_max,
-            kernel: PhantomData,
-        }
-    }
+    /// The walk's `t_max` (the distance to the light).
+    t_max: f32,
+    /// The last pack tested, in the ray's frame.
+    frame: PackFrame,
 }
 
 /// The leaf tests of one ray's nearest-hit walk over the packs (watertight kernels).
@@ -192,27 +191,44 @@ impl NearestPacks for Nearest<'_> {
     }
 }
 
-impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
+impl PackLeaves for Leaves<'_> {
+    /// Whether a triangle of the leaf blocks the ray: the pack test drops the lanes the
+    /// scalar test's first step rejects, and each kept lane is finished by the scalar
+    /// test's own finish from the values the pack test computed for it (the frame), not
+    /// by the whole scalar test again: the same operations, so the same answer.
     #[inline(always)]
     fn any<T: PackTest>(&mut self, first: u32, count: u32) -> bool {
-        let w = self.ray.get();
-        let r = *self
-            .pack_ray
-            .get_or_insert_with(|| PackRay::new(&w.watertight));
         for k in first / 4..=(first + count - 1) / 4 {
             let p = &self.packs[k as usize];
-            let mut lanes = T::candidates(p, &r) & tri_pack::leaf_lanes(k, first, count);
+            let mut lanes = T::candidates_framed(p, &self.ray, &mut self.frame)
+                & tri_pack::leaf_lanes(k, first, count);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                let (a, b, c) = p.corners(lane);
-                if K::triangle_prepared(a, b, c, w, self.t_min, self.t_max_any).is_some() {
+                if blocks(
+                    &self.frame,
+                    lane,
+                    &self.w.watertight,
+                    self.t_min,
+                    self.t_max,
+                ) {
                     return true;
                 }
             }
         }
         false
     }
+}
+
+/// Whether lane `lane` of `frame` (kept by the pack test) is hit within `[t_min, t_max]`:
+/// [`PackFrame::finish`]'s answer, which is the scalar test's. Out of line, as that one:
+/// most leaves keep no lane, and the walk keeps its registers for itself. (Its kept lanes
+/// are mostly the shadow ray's own triangle behind its origin, rejected before the
+/// division.)
+#[inline(never)]
+fn blocks(frame: &PackFrame, lane: usize, w: &WatertightRay, t_min: f32, t_max: f32) -> bool {
+    let (p, e) = frame.lane(lane);
+    finish_watertight(p, e, w, t_min, t_max).is_some()
 }
 
 #[cfg(test)]

@@ -411,6 +411,25 @@ impl Accel {
             return true;
         }
         let meshes = &self.meshes.items;
+        if K::NUMERICS.safe_boxes && self.meshes.bvh.is_empty() {
+            // No four-wide node: the meshes are one leaf, the root (as in `intersect`).
+            // Each mesh's own box is tested in SSE ([`crate::geom::SseRay::enters`], the
+            // robust test) before anything of the walk is prepared: most shadow rays
+            // miss every mesh (on the bench bunny 348k of 582k) and pay little more than
+            // that. A box inside the root's union only prunes rays no triangle of the
+            // mesh could block, so the answer is the same.
+            let sse = q.sse();
+            return meshes.iter().any(|&object| {
+                let (Shape::Mesh(m), Some(bvh)) = (
+                    &objects[object as usize].shape,
+                    self.mesh_bvhs[object as usize].as_ref(),
+                ) else {
+                    return false;
+                };
+                sse.enters(bvh.bounds(), t_min, t_max)
+                    && bvh.any_hit::<K>(&m.triangles, &q, &mut tri_ray, mesh8, t_min, t_max)
+            });
+        }
         self.meshes
             .bvh
             .any_hit::<K>(&q, top, t_min, t_max, |first, count| {

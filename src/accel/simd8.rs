@@ -105,7 +105,9 @@ pub(super) trait BoxTest {
 /// ([`super::tri_pack`]): the lanes it does not reject. Inlined into the walk like
 /// [`BoxTest`].
 pub(super) trait PackTest {
-    /// The candidate lanes of `p` for the ray `r`.
+    /// The candidate lanes of `p` for the ray `r`. (Both walks now use the framed
+    /// form; this one stays the reference the tests check both instruction sets with.)
+    #[allow(dead_code)]
     fn candidates(p: &TriPack, r: &PackRay) -> u32;
     /// The same lanes, and the pack in the ray's frame written to `out` ([`PackFrame`])
     /// for the scalar test's finish of the lanes kept.

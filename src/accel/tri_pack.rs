@@ -49,7 +49,9 @@ impl TriPack {
         Self { rows }
     }
 
-    /// The corners of lane `lane`'s triangle (the mesh's own values, copied).
+    /// The corners of lane `lane`'s triangle (the mesh's own values, copied; the walks
+    /// read a kept lane from its [`PackFrame`] instead, the tests from here).
+    #[allow(dead_code)]
     #[inline(always)]
     #[must_use]
     pub fn corners(&self, lane: usize) -> (Vec3, Vec3, Vec3) {
@@ -147,7 +149,9 @@ fn kept(e: [f32; 3]) -> bool {
 /// The pack test lane by lane, in portable code: bit `i` set when the edge step of the
 /// scalar test does not reject lane `i`'s triangle. Its operations are the
 /// scalar test's: `p - origin` per component, `x + sx * z`, [`edge`], and its sign rule
-/// (rejected when no edge function is 0 and they have both signs).
+/// (rejected when no edge function is 0 and they have both signs). The walks use
+/// [`candidates_framed`]; this is the reference the tests check it and AVX2 against.
+#[allow(dead_code)]
 #[inline(always)]
 #[must_use]
 pub fn candidates(p: &TriPack, r: &PackRay) -> u32 {
