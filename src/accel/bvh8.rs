@@ -64,12 +64,20 @@ struct Entry {
 #[derive(Debug, Clone)]
 pub struct Stack {
     entries: Box<[Entry; STACK_SIZE]>,
+    /// The leaf child that stopped the last any-hit walk that found a blocker, as
+    /// `node * 8 + lane` (what a shadow cache may try first, [`super::mesh_tree`]), or
+    /// [`NO_BLOCKER`]. Only the any-hit walk writes it.
+    pub(super) blocker: u32,
 }
+
+/// [`Stack::blocker`] when nothing is remembered.
+pub(super) const NO_BLOCKER: u32 = u32::MAX;
 
 impl Default for Stack {
     fn default() -> Self {
         Self {
             entries: Box::new([Entry::default(); STACK_SIZE]),
+            blocker: NO_BLOCKER,
         }
     }
 }
@@ -287,6 +295,18 @@ impl Bvh8 {
         simd8::any_hit_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
     }
 
+    /// `leaves.any` on one leaf of this tree (`first`, `count`), with the pack test of the
+    /// instruction set the walks use.
+    #[inline]
+    pub(super) fn any_leaf_packs<L: PackLeaves>(
+        &self,
+        leaves: &mut L,
+        first: u32,
+        count: u32,
+    ) -> bool {
+        simd8::any_packs(self.avx2, leaves, first, count)
+    }
+
     /// The box of the whole tree.
     #[must_use]
     pub(super) fn bounds(&self) -> &Aabb {
@@ -427,10 +447,11 @@ impl Bvh8 {
         simd8::any_hit(self, self.avx2, &q8, stack, root, t_min, t_max, leaf)
     }
 
-    /// The walk of [`Self::any_hit`] with the box test `test`.
+    /// The walk of [`Self::any_hit`] with the box test `test`; with `REMEMBER` (the
+    /// meshes' walks over packs) the blocking leaf is noted in [`Stack::blocker`].
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn walk_any<T: BoxTest>(
+    pub(super) fn walk_any<T: BoxTest, const REMEMBER: bool>(
         &self,
         q8: &Query8,
         stack: &mut Stack,
@@ -439,7 +460,7 @@ impl Bvh8 {
         t_max: f32,
         mut leaf: impl FnMut(u32, u32) -> bool,
     ) -> bool {
-        let entries = &mut stack.entries;
+        let Stack { entries, blocker } = stack;
         let mut top = 0usize;
         let mut node = root as usize;
         loop {
@@ -456,6 +477,9 @@ impl Bvh8 {
                 let lane = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;
                 if leaf(n.child[lane], u32::from(n.count[lane])) {
+                    if REMEMBER {
+                        *blocker = node as u32 * 8 + lane as u32;
+                    }
                     return true;
                 }
             }

@@ -9,7 +9,7 @@
 //! so the hit is the one the scalar loop finds, bit for bit.
 
 use super::LazyTriangleRay;
-use super::bvh8::{Bvh8, Stack};
+use super::bvh8::{Bvh8, NO_BLOCKER, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, PackFrame, PackRay, TriPack};
 use crate::geom::numerics::{Kernel, TriangleRay};
@@ -99,6 +99,36 @@ impl MeshBvh {
         found
     }
 
+    /// The shadow cache: whether the leaf child `slot` (`node * 8 + lane`, the one that
+    /// blocked this thread's last shadow ray, if that ray was blocked) blocks this ray,
+    /// tested as the walk tests it: its box in its node by the walk's box test (a one-lane
+    /// copy, [`super::sphere_tree::lane_enters`]), then its packs. Neighbouring pixels'
+    /// shadow rays tend to meet the same triangles. The answer is the walk's whatever is
+    /// remembered (a slot of another mesh's tree is a leaf of this one, or none, and then
+    /// skipped): a ray that enters a box by the robust test enters every box around it by
+    /// the same test (each rounded step is monotonic in the box's corners, and a wide
+    /// node's boxes contain its children's, the boxes of the binary tree), so the walk
+    /// reaches that leaf too, or stops earlier at another blocker. Only after a blocked
+    /// ray: an unblocked ray, most of them, never pays for a leaf it does not enter.
+    #[inline(never)]
+    fn remembered_blocks<K: Kernel>(
+        &self,
+        leaves: &mut Leaves,
+        q: &RayQuery,
+        slot: u32,
+        t_min: f32,
+        t_max: f32,
+    ) -> bool {
+        let lane = (slot % 8) as usize;
+        let Some((n, first, count)) = self.tree.leaf_at(slot / 8, lane) else {
+            return false;
+        };
+        let end = u32::from(count).checked_add(first);
+        end.is_some_and(|end| end.div_ceil(4) as usize <= self.packs.len())
+            && super::sphere_tree::lane_enters::<K>(n, lane, q, t_min, t_max)
+            && self.tree.any_leaf_packs(leaves, first, u32::from(count))
+    }
+
     /// Whether any of `tris` blocks the ray in `[t_min, t_max]`.
     #[inline]
     #[allow(clippy::too_many_arguments)]
@@ -125,6 +155,14 @@ impl MeshBvh {
                 t_max,
                 frame: PackFrame::default(),
             };
+            if K::NUMERICS.safe_boxes
+                && stack.blocker != NO_BLOCKER
+                && self.remembered_blocks::<K>(&mut leaves, q, stack.blocker, t_min, t_max)
+            {
+                return true;
+            }
+            stack.blocker = NO_BLOCKER;
+            // A blocker found by the walk is remembered in the stack (`Stack::blocker`).
             return self
                 .tree
                 .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
@@ -343,6 +381,55 @@ mod tests {
     #[test]
     fn packed_walk_finds_the_scalar_hit_moller_trumbore() {
         check::<NaiveTriangles>(SplitMethod::Sah);
+    }
+
+    /// Shadow rays from a grid of floor points under the bunny to a light above it, in scan
+    /// order as a tile traces them, with one stack kept from ray to ray (the shadow cache
+    /// engaged) and with a fresh stack each (no cache): the same answers, the distance to
+    /// the light and just short of a blocker alike, and the remembered leaf is reused.
+    #[test]
+    fn the_shadow_cache_gives_the_walks_answers() {
+        for method in [SplitMethod::Sah, SplitMethod::Spec] {
+            let (mesh, packed, _) = bunny(method);
+            let tris = &mesh.triangles;
+            let b = mesh.bounds();
+            let light = b.centroid() + Vec3::new(3.0, 40.0, 2.0);
+            let mut kept = Stack::default();
+            let (mut blocked, mut remembered) = (0, 0);
+            for tree in [&packed, &packed.portable()] {
+                for j in 0..60 {
+                    for i in 0..60 {
+                        let from = Vec3::new(
+                            b.min.x - 1.0 + (b.max.x - b.min.x + 2.0) * i as f32 / 59.0,
+                            b.min.y - 0.01,
+                            b.min.z - 1.0 + (b.max.z - b.min.z + 2.0) * j as f32 / 59.0,
+                        );
+                        let ray = Ray::new(from, (light - from).normalize());
+                        let q = RayQuery::new(ray);
+                        let far = (light - from).length();
+                        for t_max in [far, 0.5 * far, 1e-3] {
+                            let before = kept.blocker;
+                            let mut lazy = LazyTriangleRay::new(&ray);
+                            let got =
+                                tree.any_hit::<Robust>(tris, &q, &mut lazy, &mut kept, 1e-5, t_max);
+                            let mut lazy = LazyTriangleRay::new(&ray);
+                            let mut fresh = Stack::default();
+                            let want = tree
+                                .any_hit::<Robust>(tris, &q, &mut lazy, &mut fresh, 1e-5, t_max);
+                            assert_eq!(got, want, "{ray:?} to {t_max}");
+                            blocked += usize::from(got);
+                            remembered += usize::from(
+                                got && before != super::NO_BLOCKER && kept.blocker == before,
+                            );
+                        }
+                    }
+                }
+            }
+            assert!(
+                blocked > 1000 && remembered > blocked / 4,
+                "{blocked} {remembered}"
+            );
+        }
     }
 
     /// A mesh small enough to be one leaf: the root is a leaf of packs.

@@ -679,6 +679,85 @@ mod tests {
         }
     }
 
+    /// Shadow rays (segments ending short of the far point) are blocked exactly when the
+    /// nearest hit lies within them, with one mesh and with several (each mesh's own box
+    /// tested before its tree), from points on and off the meshes, in both numerics.
+    #[test]
+    fn occluded_agrees_with_the_nearest_hit_on_segments() {
+        let mut rng = Rng::seeded(0x2f6b_1d3c_8e4a_9b71);
+        for copies in [1usize, 3] {
+            let mut objects: Vec<Object> = (0..copies)
+                .map(|i| {
+                    let mut mesh = bunny();
+                    for t in &mut mesh.triangles {
+                        let d = Vec3::new(4.0 * i as f32, 0.0, -2.0 * i as f32);
+                        *t = Triangle::new(t.a + d, t.b + d, t.c + d);
+                    }
+                    Object {
+                        shape: Shape::Mesh(mesh),
+                        shader: ShaderId(0),
+                    }
+                })
+                .collect();
+            objects.push(Object {
+                shape: Shape::Plane(crate::geom::Plane::new(Vec3::Y, Vec3::new(0.0, -0.5, 0.0))),
+                shader: ShaderId(0),
+            });
+            let accel = Accel::build(&mut objects, SplitMethod::Sah);
+            let mut scratch = Scratch::default();
+            let (mut blocked, mut free) = (0, 0);
+            for i in 0..4000 {
+                let from = if i % 2 == 0 {
+                    // A point of a triangle, as shadow rays start.
+                    let Shape::Mesh(m) = &objects[i % copies].shape else {
+                        unreachable!()
+                    };
+                    let t = &m.triangles[(i * 7919) % m.triangles.len()];
+                    (t.a + t.b + t.c) / 3.0
+                } else {
+                    random_point(&mut rng, -8.0, 12.0)
+                };
+                let to = random_point(&mut rng, -8.0, 12.0) + Vec3::new(0.0, 6.0, 0.0);
+                let Some(dir) = (to - from).try_normalize() else {
+                    continue;
+                };
+                let ray = Ray::new(from, dir);
+                let t_max = (to - from).length();
+                for t_min in [1e-4, f32::MIN_POSITIVE] {
+                    let near =
+                        accel.intersect::<Robust>(&objects, &ray, t_min, t_max, &mut scratch);
+                    let any = accel.occluded::<Robust>(&objects, &ray, t_min, t_max, &mut scratch);
+                    assert_eq!(any, near.is_some(), "{copies} meshes, ray {i}: {ray:?}");
+                    let near = accel.intersect::<crate::geom::numerics::Naive>(
+                        &objects,
+                        &ray,
+                        t_min,
+                        t_max,
+                        &mut scratch,
+                    );
+                    let any = accel.occluded::<crate::geom::numerics::Naive>(
+                        &objects,
+                        &ray,
+                        t_min,
+                        t_max,
+                        &mut scratch,
+                    );
+                    assert_eq!(
+                        any,
+                        near.is_some(),
+                        "naive, {copies} meshes, ray {i}: {ray:?}"
+                    );
+                    if any {
+                        blocked += 1;
+                    } else {
+                        free += 1;
+                    }
+                }
+            }
+            assert!(blocked > 1000 && free > 1000, "{blocked} {free}");
+        }
+    }
+
     fn check_against_brute_force(
         accel: &Accel,
         objects: &[Object],

@@ -404,7 +404,7 @@ fn any_hit_avx2(
     t_max: f32,
     leaf: impl FnMut(u32, u32) -> bool,
 ) -> bool {
-    bvh.walk_any::<Avx2>(q8, stack, root, t_min, t_max, leaf)
+    bvh.walk_any::<Avx2, false>(q8, stack, root, t_min, t_max, leaf)
 }
 
 /// The nearest-first walk of `bvh` from inner node `root`, with the AVX2 test when `avx2`.
@@ -448,7 +448,7 @@ pub(super) fn any_hit(
         return unsafe { any_hit_avx2(bvh, q8, stack, root, t_min, t_max, leaf) };
     }
     let _ = avx2;
-    bvh.walk_any::<Sse>(q8, stack, root, t_min, t_max, leaf)
+    bvh.walk_any::<Sse, false>(q8, stack, root, t_min, t_max, leaf)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -478,7 +478,7 @@ fn any_hit_packs_avx2<L: PackLeaves>(
     t_max: f32,
     leaves: &mut L,
 ) -> bool {
-    bvh.walk_any::<Avx2>(q8, stack, root, t_min, t_max, |first, count| {
+    bvh.walk_any::<Avx2, true>(q8, stack, root, t_min, t_max, |first, count| {
         leaves.any::<Avx2>(first, count)
     })
 }
@@ -527,9 +527,29 @@ pub(super) fn any_hit_packs<L: PackLeaves>(
         return unsafe { any_hit_packs_avx2(bvh, q8, stack, root, t_min, t_max, leaves) };
     }
     let _ = avx2;
-    bvh.walk_any::<Sse>(q8, stack, root, t_min, t_max, |first, count| {
+    bvh.walk_any::<Sse, true>(q8, stack, root, t_min, t_max, |first, count| {
         leaves.any::<Sse>(first, count)
     })
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn any_packs_avx2<L: PackLeaves>(leaves: &mut L, first: u32, count: u32) -> bool {
+    leaves.any::<Avx2>(first, count)
+}
+
+/// One leaf's test of an any-hit walk over packs, outside the walk (the shadow cache's
+/// remembered leaf, [`super::mesh_tree`]): the AVX2 pack test when `avx2`, portable
+/// otherwise, as the walk's own leaf tests.
+#[inline]
+pub(super) fn any_packs<L: PackLeaves>(avx2: bool, leaves: &mut L, first: u32, count: u32) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: as in `intersect`.
+        return unsafe { any_packs_avx2(leaves, first, count) };
+    }
+    let _ = avx2;
+    leaves.any::<Sse>(first, count)
 }
 
 /// Bit `i` set when `count[i]` is 0 (a wide node's inner children, [`super::bvh8`]): one

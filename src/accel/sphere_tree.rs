@@ -62,7 +62,13 @@ pub(super) struct SphereTree {
 /// NaN replacement, `max`/`min` as the instructions compute them (`a > b ? a : b`,
 /// `a < b ? a : b`) in the same order, an ordered `<=`. A test checks it against `Sse`.
 #[inline(always)]
-fn lane_enters<K: Kernel>(n: &Node8, lane: usize, q: &RayQuery, t_min: f32, t_max: f32) -> bool {
+pub(super) fn lane_enters<K: Kernel>(
+    n: &Node8,
+    lane: usize,
+    q: &RayQuery,
+    t_min: f32,
+    t_max: f32,
+) -> bool {
     let max = |a: f32, b: f32| if a > b { a } else { b };
     let min = |a: f32, b: f32| if a < b { a } else { b };
     let i = q.inv_dir;
