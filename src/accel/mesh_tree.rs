@@ -12,7 +12,7 @@ use super::LazyTriangleRay;
 use super::bvh8::{Bvh8, NO_BLOCKER, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, PackFrame, PackRay, TriPack};
-use crate::geom::numerics::{Kernel, TriangleRay};
+use crate::geom::numerics::Kernel;
 use crate::geom::triangle::{WatertightRay, finish_watertight};
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 
@@ -72,14 +72,18 @@ impl MeshBvh {
         t_max: f32,
     ) -> Option<(u32, TriangleHit)> {
         if K::NUMERICS.watertight_triangles {
-            // The ray's pack form made before the walk: a walk that reaches the mesh's
-            // tree almost always reaches a leaf, and made here it is in the walk's
-            // registers from the start, not checked and reloaded at every leaf.
-            let w = ray.get();
+            // The ray's watertight and pack forms made before the walk: a walk that
+            // reaches the mesh's tree almost always reaches a leaf, and made here they
+            // are in the walk's registers from the start, not checked and reloaded at
+            // every leaf. Made from the query, in registers, not through the lazy
+            // preparation (a store, a reload and a copy of the ray the watertight test
+            // does not use); another mesh the ray enters makes them again, for less
+            // than those cost.
+            let w = WatertightRay::from_query(q);
             let mut leaves = Nearest {
                 packs: &self.packs,
-                ray: PackRay::new(&w.watertight),
-                w,
+                ray: PackRay::new(&w),
+                w: &w,
                 t_min,
                 best: None,
                 frame: PackFrame::default(),
@@ -92,7 +96,7 @@ impl MeshBvh {
         self.tree
             .intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
                 let (k, h) =
-                    super::nearest_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)?;
+                    super::nearest_triangle::<K>(tris, first, count, ray.get_for(q), t_min, t_max)?;
                 found = Some((k, h));
                 Some(h.t)
             });
@@ -142,15 +146,15 @@ impl MeshBvh {
         t_max: f32,
     ) -> bool {
         if K::NUMERICS.watertight_triangles {
-            // Prepared before the walk, as for nearest hits: a shadow ray that reaches
-            // the mesh's tree almost always reaches a leaf (on the bench bunny 196k of
-            // 234k), and the walk then holds the pack form in its registers instead of
-            // checking for it and reloading it at every leaf.
-            let w = ray.get();
+            // Prepared before the walk, from the query, as for nearest hits: a shadow ray
+            // that reaches the mesh's tree almost always reaches a leaf (on the bench
+            // bunny 196k of 234k), and the walk then holds the pack form in its registers
+            // instead of checking for it and reloading it at every leaf.
+            let w = WatertightRay::from_query(q);
             let mut leaves = Leaves {
                 packs: &self.packs,
-                ray: PackRay::new(&w.watertight),
-                w,
+                ray: PackRay::new(&w),
+                w: &w,
                 t_min,
                 t_max,
                 frame: PackFrame::default(),
@@ -169,7 +173,7 @@ impl MeshBvh {
         }
         self.tree
             .any_hit::<K>(q, stack, t_min, t_max, |first, count| {
-                super::any_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)
+                super::any_triangle::<K>(tris, first, count, ray.get_for(q), t_min, t_max)
             })
     }
 }
@@ -178,7 +182,7 @@ impl MeshBvh {
 struct Leaves<'a> {
     packs: &'a [TriPack],
     /// The ray's watertight preparation and its pack form.
-    w: &'a TriangleRay,
+    w: &'a WatertightRay,
     ray: PackRay,
     t_min: f32,
     /// The walk's `t_max` (the distance to the light).
@@ -191,7 +195,7 @@ struct Leaves<'a> {
 struct Nearest<'a> {
     packs: &'a [TriPack],
     /// The ray's watertight preparation and its pack form.
-    w: &'a TriangleRay,
+    w: &'a WatertightRay,
     ray: PackRay,
     t_min: f32,
     /// The nearest hit so far: triangle index and hit.
@@ -215,10 +219,7 @@ impl NearestPacks for Nearest<'_> {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                if let Some(h) =
-                    self.frame
-                        .finish(lane as usize, &self.w.watertight, self.t_min, t_max)
-                {
+                if let Some(h) = self.frame.finish(lane as usize, self.w, self.t_min, t_max) {
                     t_max = h.t;
                     hit = Some(h.t);
                     self.best = Some((4 * k + lane, h));
@@ -243,13 +244,7 @@ impl PackLeaves for Leaves<'_> {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                if blocks(
-                    &self.frame,
-                    lane,
-                    &self.w.watertight,
-                    self.t_min,
-                    self.t_max,
-                ) {
+                if blocks(&self.frame, lane, self.w, self.t_min, self.t_max) {
                     return true;
                 }
             }
