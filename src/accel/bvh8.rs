@@ -64,12 +64,20 @@ struct Entry {
 #[derive(Debug, Clone)]
 pub struct Stack {
     entries: Box<[Entry; STACK_SIZE]>,
+    /// The leaf child that stopped the last any-hit walk that found a blocker, as
+    /// `node * 8 + lane` (what a shadow cache may try first, [`super::mesh_tree`]), or
+    /// [`NO_BLOCKER`]. Only the any-hit walk writes it.
+    pub(super) blocker: u32,
 }
+
+/// [`Stack::blocker`] when nothing is remembered.
+pub(super) const NO_BLOCKER: u32 = u32::MAX;
 
 impl Default for Stack {
     fn default() -> Self {
         Self {
             entries: Box::new([Entry::default(); STACK_SIZE]),
+            blocker: NO_BLOCKER,
         }
     }
 }
@@ -286,6 +294,18 @@ impl Bvh8 {
         simd8::any_hit_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
     }
 
+    /// `leaves.any` on one leaf of this tree (`first`, `count`), with the pack test of the
+    /// instruction set the walks use.
+    #[inline]
+    pub(super) fn any_leaf_packs<L: PackLeaves>(
+        &self,
+        leaves: &mut L,
+        first: u32,
+        count: u32,
+    ) -> bool {
+        simd8::any_packs(self.avx2, leaves, first, count)
+    }
+
     /// The box of the whole tree.
     #[must_use]
     pub(super) fn bounds(&self) -> &Aabb {
@@ -426,10 +446,11 @@ impl Bvh8 {
         simd8::any_hit(self, self.avx2, &q8, stack, root, t_min, t_max, leaf)
     }
 
-    /// The walk of [`Self::any_hit`] with the box test `test`.
+    /// The walk of [`Self::any_hit`] with the box test `test`; with `REMEMBER` (the
+    /// meshes' walks over packs) the blocking leaf is noted in [`Stack::blocker`].
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn walk_any<T: BoxTest>(
+    pub(super) fn walk_any<T: BoxTest, const REMEMBER: bool>(
         &self,
         q8: &Query8,
         stack: &mut Stack,
@@ -438,7 +459,7 @@ impl Bvh8 {
         t_max: f32,
         mut leaf: impl FnMut(u32, u32) -> bool,
     ) -> bool {
-        let entries = &mut stack.entries;
+        let Stack { entries, blocker } = stack;
         let mut top = 0usize;
         let mut node = root as usize;
         loop {
@@ -455,18 +476,18 @@ impl Bvh8 {
                 let lane = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;
                 if leaf(n.child[lane], u32::from(n.count[lane])) {
+                    if REMEMBER {
+                        *blocker = node as u32 * 8 + lane as u32;
+                    }
                     return true;
                 }
             }
+            // Only the node index is written: this walk reads nothing else of an entry.
             let mut inner = inner;
             while inner != 0 {
                 let lane = inner.trailing_zeros() as usize;
                 inner &= inner - 1;
-                entries[top] = Entry {
-                    child: n.child[lane],
-                    count: 0,
-                    t: 0.0,
-                };
+                entries[top].child = n.child[lane];
                 top += 1;
             }
             if top == 0 {

@@ -9,13 +9,12 @@
 //! so the hit is the one the scalar loop finds, bit for bit.
 
 use super::LazyTriangleRay;
-use super::bvh8::{Bvh8, Stack};
+use super::bvh8::{Bvh8, NO_BLOCKER, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, PackFrame, PackRay, TriPack};
 use crate::geom::numerics::Kernel;
-use crate::geom::triangle::WatertightRay;
+use crate::geom::triangle::{WatertightRay, finish_watertight};
 use crate::geom::{RayQuery, Triangle, TriangleHit};
-use std::marker::PhantomData;
 
 /// The tree of one mesh and its packs.
 #[derive(Debug, Clone, Default)]
@@ -104,6 +103,36 @@ impl MeshBvh {
         found
     }
 
+    /// The shadow cache: whether the leaf child `slot` (`node * 8 + lane`, the one that
+    /// blocked this thread's last shadow ray, if that ray was blocked) blocks this ray,
+    /// tested as the walk tests it: its box in its node by the walk's box test (a one-lane
+    /// copy, [`super::sphere_tree::lane_enters`]), then its packs. Neighbouring pixels'
+    /// shadow rays tend to meet the same triangles. The answer is the walk's whatever is
+    /// remembered (a slot of another mesh's tree is a leaf of this one, or none, and then
+    /// skipped): a ray that enters a box by the robust test enters every box around it by
+    /// the same test (each rounded step is monotonic in the box's corners, and a wide
+    /// node's boxes contain its children's, the boxes of the binary tree), so the walk
+    /// reaches that leaf too, or stops earlier at another blocker. Only after a blocked
+    /// ray: an unblocked ray, most of them, never pays for a leaf it does not enter.
+    #[inline(never)]
+    fn remembered_blocks<K: Kernel>(
+        &self,
+        leaves: &mut Leaves,
+        q: &RayQuery,
+        slot: u32,
+        t_min: f32,
+        t_max: f32,
+    ) -> bool {
+        let lane = (slot % 8) as usize;
+        let Some((n, first, count)) = self.tree.leaf_at(slot / 8, lane) else {
+            return false;
+        };
+        let end = u32::from(count).checked_add(first);
+        end.is_some_and(|end| end.div_ceil(4) as usize <= self.packs.len())
+            && super::sphere_tree::lane_enters::<K>(n, lane, q, t_min, t_max)
+            && self.tree.any_leaf_packs(leaves, first, u32::from(count))
+    }
+
     /// Whether any of `tris` blocks the ray in `[t_min, t_max]`.
     #[inline]
     #[allow(clippy::too_many_arguments)]
@@ -117,42 +146,49 @@ impl MeshBvh {
         t_max: f32,
     ) -> bool {
         if K::NUMERICS.watertight_triangles {
-            let mut leaves = Leaves::<K>::new(&self.packs, ray, t_min, t_max);
+            // Prepared before the walk, from the query, as for nearest hits: a shadow ray
+            // that reaches the mesh's tree almost always reaches a leaf (on the bench
+            // bunny 196k of 234k), and the walk then holds the pack form in its registers
+            // instead of checking for it and reloading it at every leaf.
+            let w = WatertightRay::from_query(q);
+            let mut leaves = Leaves {
+                packs: &self.packs,
+                ray: PackRay::new(&w),
+                w: &w,
+                t_min,
+                t_max,
+                frame: PackFrame::default(),
+            };
+            if K::NUMERICS.safe_boxes
+                && stack.blocker != NO_BLOCKER
+                && self.remembered_blocks::<K>(&mut leaves, q, stack.blocker, t_min, t_max)
+            {
+                return true;
+            }
+            stack.blocker = NO_BLOCKER;
+            // A blocker found by the walk is remembered in the stack (`Stack::blocker`).
             return self
                 .tree
                 .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
         }
         self.tree
             .any_hit::<K>(q, stack, t_min, t_max, |first, count| {
-                super::any_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)
+                super::any_triangle::<K>(tris, first, count, ray.get_for(q), t_min, t_max)
             })
     }
 }
 
-/// The leaf tests of one ray's any-hit walk over the packs.
-struct Leaves<'a, 'q, K> {
+/// The leaf tests of one ray's any-hit walk over the packs (watertight kernels).
+struct Leaves<'a> {
     packs: &'a [TriPack],
-    ray: &'a mut LazyTriangleRay<'q>,
-    /// Made with the ray's watertight preparation, at the first leaf.
-    pack_ray: Option<PackRay>,
+    /// The ray's watertight preparation and its pack form.
+    w: &'a WatertightRay,
+    ray: PackRay,
     t_min: f32,
-    /// The walk's `t_max`.
-    t_max_any: f32,
-    kernel: PhantomData<K>,
-}
-
-impl<'a, 'q, K> Leaves<'a, 'q, K> {
-    /// The leaf tests of a walk over `packs` in `[t_min, t_max]`, nothing found yet.
-    fn new(packs: &'a [TriPack], ray: &'a mut LazyTriangleRay<'q>, t_min: f32, t_max: f32) -> Self {
-        Self {
-            packs,
-            ray,
-            pack_ray: None,
-            t_min,
-            t_max_any: t_max,
-            kernel: PhantomData,
-        }
-    }
+    /// The walk's `t_max` (the distance to the light).
+    t_max: f32,
+    /// The last pack tested, in the ray's frame.
+    frame: PackFrame,
 }
 
 /// The leaf tests of one ray's nearest-hit walk over the packs (watertight kernels).
@@ -194,27 +230,38 @@ impl NearestPacks for Nearest<'_> {
     }
 }
 
-impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
+impl PackLeaves for Leaves<'_> {
+    /// Whether a triangle of the leaf blocks the ray: the pack test drops the lanes the
+    /// scalar test's first step rejects, and each kept lane is finished by the scalar
+    /// test's own finish from the values the pack test computed for it (the frame), not
+    /// by the whole scalar test again: the same operations, so the same answer.
     #[inline(always)]
     fn any<T: PackTest>(&mut self, first: u32, count: u32) -> bool {
-        let w = self.ray.get();
-        let r = *self
-            .pack_ray
-            .get_or_insert_with(|| PackRay::new(&w.watertight));
         for k in first / 4..=(first + count - 1) / 4 {
             let p = &self.packs[k as usize];
-            let mut lanes = T::candidates(p, &r) & tri_pack::leaf_lanes(k, first, count);
+            let mut lanes = T::candidates_framed(p, &self.ray, &mut self.frame)
+                & tri_pack::leaf_lanes(k, first, count);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                let (a, b, c) = p.corners(lane);
-                if K::triangle_prepared(a, b, c, w, self.t_min, self.t_max_any).is_some() {
+                if blocks(&self.frame, lane, self.w, self.t_min, self.t_max) {
                     return true;
                 }
             }
         }
         false
     }
+}
+
+/// Whether lane `lane` of `frame` (kept by the pack test) is hit within `[t_min, t_max]`:
+/// [`PackFrame::finish`]'s answer, which is the scalar test's. Out of line, as that one:
+/// most leaves keep no lane, and the walk keeps its registers for itself. (Its kept lanes
+/// are mostly the shadow ray's own triangle behind its origin, rejected before the
+/// division.)
+#[inline(never)]
+fn blocks(frame: &PackFrame, lane: usize, w: &WatertightRay, t_min: f32, t_max: f32) -> bool {
+    let (p, e) = frame.lane(lane);
+    finish_watertight(p, e, w, t_min, t_max).is_some()
 }
 
 #[cfg(test)]
@@ -329,6 +376,55 @@ mod tests {
     #[test]
     fn packed_walk_finds_the_scalar_hit_moller_trumbore() {
         check::<NaiveTriangles>(SplitMethod::Sah);
+    }
+
+    /// Shadow rays from a grid of floor points under the bunny to a light above it, in scan
+    /// order as a tile traces them, with one stack kept from ray to ray (the shadow cache
+    /// engaged) and with a fresh stack each (no cache): the same answers, the distance to
+    /// the light and just short of a blocker alike, and the remembered leaf is reused.
+    #[test]
+    fn the_shadow_cache_gives_the_walks_answers() {
+        for method in [SplitMethod::Sah, SplitMethod::Spec] {
+            let (mesh, packed, _) = bunny(method);
+            let tris = &mesh.triangles;
+            let b = mesh.bounds();
+            let light = b.centroid() + Vec3::new(3.0, 40.0, 2.0);
+            let mut kept = Stack::default();
+            let (mut blocked, mut remembered) = (0, 0);
+            for tree in [&packed, &packed.portable()] {
+                for j in 0..60 {
+                    for i in 0..60 {
+                        let from = Vec3::new(
+                            b.min.x - 1.0 + (b.max.x - b.min.x + 2.0) * i as f32 / 59.0,
+                            b.min.y - 0.01,
+                            b.min.z - 1.0 + (b.max.z - b.min.z + 2.0) * j as f32 / 59.0,
+                        );
+                        let ray = Ray::new(from, (light - from).normalize());
+                        let q = RayQuery::new(ray);
+                        let far = (light - from).length();
+                        for t_max in [far, 0.5 * far, 1e-3] {
+                            let before = kept.blocker;
+                            let mut lazy = LazyTriangleRay::new(&ray);
+                            let got =
+                                tree.any_hit::<Robust>(tris, &q, &mut lazy, &mut kept, 1e-5, t_max);
+                            let mut lazy = LazyTriangleRay::new(&ray);
+                            let mut fresh = Stack::default();
+                            let want = tree
+                                .any_hit::<Robust>(tris, &q, &mut lazy, &mut fresh, 1e-5, t_max);
+                            assert_eq!(got, want, "{ray:?} to {t_max}");
+                            blocked += usize::from(got);
+                            remembered += usize::from(
+                                got && before != super::NO_BLOCKER && kept.blocker == before,
+                            );
+                        }
+                    }
+                }
+            }
+            assert!(
+                blocked > 1000 && remembered > blocked / 4,
+                "{blocked} {remembered}"
+            );
+        }
     }
 
     /// A mesh small enough to be one leaf: the root is a leaf of packs.
