@@ -1,7 +1,8 @@
 //! A mesh's tree: the eight-wide collapse of its binary BVH ([`Bvh8`]) and the mesh's
 //! triangles copied into packs of four ([`super::tri_pack`]), so that the watertight
-//! test's edge step runs on four triangles at once in the walk's instruction set (a leaf's
-//! run of triangles covers lanes of one pack or of a few consecutive ones).
+//! test's edge step runs on four triangles at once in the walk's instruction set. Each
+//! leaf has packs of its own, its first lanes first: the SAH builder's packed leaves
+//! (at most four triangles, [`super::Bvh::build_packed`]) are one pack test each.
 //!
 //! Kernels with the watertight test walk the packs; the others (Moller-Trumbore) walk the
 //! same tree and test the mesh's own triangles one by one. Either way a leaf's triangles
@@ -11,7 +12,7 @@
 use super::LazyTriangleRay;
 use super::bvh8::{Bvh8, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
-use super::tri_pack::{self, PackFrame, PackRay, TriPack};
+use super::tri_pack::{self, LeafPacks, PackFrame, PackRay, TriPack};
 use crate::geom::numerics::{Kernel, TriangleRay};
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 use std::marker::PhantomData;
@@ -19,20 +20,48 @@ use std::marker::PhantomData;
 /// The tree of one mesh and its packs.
 #[derive(Debug, Clone, Default)]
 pub struct MeshBvh {
-    /// Leaf children: runs of triangles (first and count).
+    /// Leaf children: a leaf's first pack and its triangle count.
     tree: Bvh8,
-    /// The triangles, four to a pack, in leaf order ([`TriPack`]).
-    packs: Vec<TriPack>,
+    /// The triangles, up to four to a pack, each leaf in packs of its own ([`TriPack`]),
+    /// and each pack's first triangle.
+    packs: LeafPacks,
 }
 
 impl MeshBvh {
-    /// The tree `tree`, whose leaf children are runs of `tris` (in leaf order), and the
-    /// packs of `tris`.
+    /// The tree `tree`, whose leaf children are runs of `tris` (in leaf order), with its
+    /// leaves turned to the packs of their runs.
     #[must_use]
-    pub fn new(tree: Bvh8, tris: &[Triangle]) -> Self {
+    pub fn new(mut tree: Bvh8, tris: &[Triangle]) -> Self {
+        let n = tris.len();
+        // Each run's count at its first triangle, then (read in triangle order, from run
+        // to run) its first pack there instead; a root leaf (no wide node) is one run.
+        let mut at = vec![0u32; n];
+        tree.remap_leaves(|_, _, first, count| {
+            at[first as usize] = u32::from(count);
+            first
+        });
+        if tree.is_empty() && n > 0 {
+            at[0] = n as u32;
+        }
+        let mut runs = Vec::new();
+        let (mut first, mut pack) = (0u32, 0u32);
+        while (first as usize) < n {
+            let count = at[first as usize];
+            assert!(
+                count > 0,
+                "the leaves of a mesh's tree cover its triangles in order"
+            );
+            runs.push((first, count));
+            at[first as usize] = pack;
+            pack += count.div_ceil(4);
+            first += count;
+        }
+        // A root leaf starts at triangle 0 and pack 0: nothing to turn.
+        tree.remap_leaves(|_, _, first, _| at[first as usize]);
+        drop(at);
         Self {
             tree,
-            packs: tri_pack::packs(tris),
+            packs: LeafPacks::new(tris, &runs),
         }
     }
 
@@ -45,7 +74,7 @@ impl MeshBvh {
     /// The number of packs.
     #[must_use]
     pub fn pack_count(&self) -> usize {
-        self.packs.len()
+        self.packs.packs.len()
     }
 
     /// The same tree and packs, tested without AVX2 (for tests).
@@ -77,7 +106,8 @@ impl MeshBvh {
             // registers from the start, not checked and reloaded at every leaf.
             let w = ray.get();
             let mut leaves = Nearest {
-                packs: &self.packs,
+                packs: &self.packs.packs,
+                firsts: &self.packs.first,
                 ray: PackRay::new(&w.watertight),
                 w,
                 t_min,
@@ -89,8 +119,10 @@ impl MeshBvh {
             return leaves.best;
         }
         let mut found = None;
+        let firsts = &self.packs.first;
         self.tree
-            .intersect::<K>(q, stack, t_min, t_max, |first, count, t_max| {
+            .intersect::<K>(q, stack, t_min, t_max, |pack, count, t_max| {
+                let first = firsts[pack as usize];
                 let (k, h) =
                     super::nearest_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)?;
                 found = Some((k, h));
@@ -112,13 +144,15 @@ impl MeshBvh {
         t_max: f32,
     ) -> bool {
         if K::NUMERICS.watertight_triangles {
-            let mut leaves = Leaves::<K>::new(&self.packs, ray, t_min, t_max);
+            let mut leaves = Leaves::<K>::new(&self.packs.packs, ray, t_min, t_max);
             return self
                 .tree
                 .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
         }
+        let firsts = &self.packs.first;
         self.tree
-            .any_hit::<K>(q, stack, t_min, t_max, |first, count| {
+            .any_hit::<K>(q, stack, t_min, t_max, |pack, count| {
+                let first = firsts[pack as usize];
                 super::any_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)
             })
     }
@@ -153,6 +187,8 @@ impl<'a, 'q, K> Leaves<'a, 'q, K> {
 /// The leaf tests of one ray's nearest-hit walk over the packs (watertight kernels).
 struct Nearest<'a> {
     packs: &'a [TriPack],
+    /// Each pack's first triangle ([`LeafPacks::first`]).
+    firsts: &'a [u32],
     /// The ray's watertight preparation and its pack form.
     w: &'a TriangleRay,
     ray: PackRay,
@@ -171,10 +207,12 @@ impl NearestPacks for Nearest<'_> {
     #[inline(always)]
     fn nearest<T: PackTest>(&mut self, first: u32, count: u32, mut t_max: f32) -> Option<f32> {
         let mut hit = None;
-        for k in first / 4..=(first + count - 1) / 4 {
+        // `first` is the leaf's first pack.
+        for j in 0..count.div_ceil(4) {
+            let k = first + j;
             let p = &self.packs[k as usize];
             let mut lanes = T::candidates_framed(p, &self.ray, &mut self.frame)
-                & tri_pack::leaf_lanes(k, first, count);
+                & tri_pack::pack_lanes(count, j);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
@@ -184,7 +222,7 @@ impl NearestPacks for Nearest<'_> {
                 {
                     t_max = h.t;
                     hit = Some(h.t);
-                    self.best = Some((4 * k + lane, h));
+                    self.best = Some((self.firsts[k as usize] + lane, h));
                 }
             }
         }
@@ -199,9 +237,10 @@ impl<K: Kernel> PackLeaves for Leaves<'_, '_, K> {
         let r = *self
             .pack_ray
             .get_or_insert_with(|| PackRay::new(&w.watertight));
-        for k in first / 4..=(first + count - 1) / 4 {
-            let p = &self.packs[k as usize];
-            let mut lanes = T::candidates(p, &r) & tri_pack::leaf_lanes(k, first, count);
+        // `first` is the leaf's first pack.
+        for j in 0..count.div_ceil(4) {
+            let p = &self.packs[(first + j) as usize];
+            let mut lanes = T::candidates(p, &r) & tri_pack::pack_lanes(count, j);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
@@ -228,18 +267,24 @@ mod tests {
     use std::path::Path;
 
     /// The bunny in leaf order, its tree over packs and the plain eight-wide tree of the
-    /// same binary tree (leaves leading to the triangles).
-    fn bunny(method: SplitMethod) -> (Mesh, MeshBvh, Bvh8) {
+    /// same binary tree (leaves leading to the triangles), built for packs (leaves of up
+    /// to four, as the renderer builds them) or not (smaller leaves, runs that do not
+    /// start at a multiple of four).
+    fn bunny(method: SplitMethod, packed: bool) -> (Mesh, MeshBvh, Bvh8) {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bunny.obj");
         let bytes = std::fs::read(&path).unwrap();
         let mut mesh = obj::parse(&path, &bytes, ShaderId(0), 25.0, Vec3::new(-3.0, 0.0, 0.0))
             .unwrap()
             .mesh;
         let tris = &mesh.triangles;
-        let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
+        let mut bvh = if packed {
+            Bvh::build_packed(tris.len(), |k| tris[k].bounds(), method)
+        } else {
+            Bvh::build_with(tris.len(), |k| tris[k].bounds(), method)
+        };
         let order = bvh.make_items_contiguous();
         mesh.triangles = order.iter().map(|&k| mesh.triangles[k as usize]).collect();
-        let plain = Bvh8::from_binary(&bvh);
+        let plain = Bvh8::from_binary_filled(&bvh);
         let packed = MeshBvh::new(plain.clone(), &mesh.triangles);
         (mesh, packed, plain)
     }
@@ -266,8 +311,8 @@ mod tests {
     /// The walk over packs finds what the plain walk with the scalar leaf loop finds
     /// (triangle, distance and barycentric weights, bit for bit), with and without AVX2,
     /// and the nearest distance of testing every triangle; any-hit agrees.
-    fn check<K: Kernel>(method: SplitMethod) {
-        let (mesh, packed, plain) = bunny(method);
+    fn check<K: Kernel>(method: SplitMethod, packed: bool) {
+        let (mesh, packed, plain) = bunny(method, packed);
         let portable = packed.portable();
         let tris = &mesh.triangles;
         let mut rng = Rng::seeded(0x5851_f42d_4c95_7f2d);
@@ -320,13 +365,95 @@ mod tests {
 
     #[test]
     fn packed_walk_finds_the_scalar_hit_robust() {
-        check::<Robust>(SplitMethod::Sah);
-        check::<Robust>(SplitMethod::Spec);
+        check::<Robust>(SplitMethod::Sah, true);
+        check::<Robust>(SplitMethod::Sah, false);
+        check::<Robust>(SplitMethod::Spec, false);
     }
 
     #[test]
     fn packed_walk_finds_the_scalar_hit_moller_trumbore() {
-        check::<NaiveTriangles>(SplitMethod::Sah);
+        check::<NaiveTriangles>(SplitMethod::Sah, true);
+        check::<NaiveTriangles>(SplitMethod::Sah, false);
+    }
+
+    /// Leaves of many packs: 150 triangles with one box, so that nothing separates them
+    /// below 64 (leaves of 37 or 38 triangles, ten packs each, the last partly filled).
+    /// The walk over packs finds the plain walk's triangle and hit, with either kernel.
+    #[test]
+    fn leaves_of_many_packs_find_the_scalar_hit() {
+        let tris: Vec<Triangle> = (0..150)
+            .map(|i| {
+                let s = (i as f32 * 0.37).sin() * 0.9;
+                let c = (i as f32 * 0.23).cos() * 0.9;
+                // Every box is [-1, 1] x [-1, 1] x [-0.1, 0.1].
+                Triangle::new(
+                    Vec3::new(-1.0, -1.0, -0.1),
+                    Vec3::new(1.0, s, 0.1),
+                    Vec3::new(c, 1.0, 0.08 * s),
+                )
+            })
+            .collect();
+        let mut bvh = Bvh::build_packed(tris.len(), |k| tris[k].bounds(), SplitMethod::Sah);
+        let order = bvh.make_items_contiguous();
+        let tris: Vec<Triangle> = order.iter().map(|&k| tris[k as usize]).collect();
+        let s = bvh.stats();
+        assert!(s.largest_leaf > 8, "{s:?}");
+        let plain = Bvh8::from_binary_filled(&bvh);
+        let packed = MeshBvh::new(plain.clone(), &tris);
+        assert_eq!(
+            packed.pack_count(),
+            s.leaf_sizes
+                .iter()
+                .map(|&(size, n)| size.div_ceil(4) * n)
+                .sum::<usize>()
+        );
+        let mut stack = Stack::default();
+        let mut hits = 0;
+        for k in 0..400 {
+            // From around (0.3, -0.2, -5) at points of the box's middle plane.
+            let (i, j) = ((k % 20) as f32, (k / 20) as f32);
+            let o = Vec3::new(0.3 + 0.01 * i, -0.2 - 0.01 * j, -5.0);
+            let target = Vec3::new(-0.95 + 0.1 * i, -0.95 + 0.1 * j, 0.0);
+            let ray = Ray::new(o, (target - o).normalize());
+            let q = RayQuery::new(ray);
+            let tri_ray = TriangleRay::new(&ray);
+            let (mut expect, mut naive) = (None, None);
+            plain.intersect::<Robust>(&q, &mut stack, 1e-5, f32::INFINITY, |f, c, t_max| {
+                let (k, h) =
+                    super::super::nearest_triangle::<Robust>(&tris, f, c, &tri_ray, 1e-5, t_max)?;
+                expect = Some((k, h));
+                Some(h.t)
+            });
+            plain.intersect::<NaiveTriangles>(&q, &mut stack, 1e-5, f32::INFINITY, |f, c, t| {
+                let (k, h) = super::super::nearest_triangle::<NaiveTriangles>(
+                    &tris, f, c, &tri_ray, 1e-5, t,
+                )?;
+                naive = Some((k, h));
+                Some(h.t)
+            });
+            for tree in [&packed, &packed.portable()] {
+                let mut lazy = LazyTriangleRay::new(&ray);
+                let got =
+                    tree.intersect::<Robust>(&tris, &q, &mut lazy, &mut stack, 1e-5, f32::INFINITY);
+                assert_eq!(got, expect, "{ray:?}");
+                let mut lazy = LazyTriangleRay::new(&ray);
+                let got = tree.intersect::<NaiveTriangles>(
+                    &tris,
+                    &q,
+                    &mut lazy,
+                    &mut stack,
+                    1e-5,
+                    f32::INFINITY,
+                );
+                assert_eq!(got, naive, "{ray:?}");
+                let mut lazy = LazyTriangleRay::new(&ray);
+                let any =
+                    tree.any_hit::<Robust>(&tris, &q, &mut lazy, &mut stack, 1e-5, f32::INFINITY);
+                assert_eq!(any, expect.is_some(), "{ray:?}");
+            }
+            hits += usize::from(expect.is_some());
+        }
+        assert!(hits > 100, "{hits}");
     }
 
     /// A mesh small enough to be one leaf: the root is a leaf of packs.

@@ -147,7 +147,9 @@ impl Accel {
                 Shape::Triangle(t) => triangles.push((*t, index)),
                 Shape::Mesh(mesh) => {
                     let tris = &mesh.triangles;
-                    let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
+                    // Costed for the walk's pack test (a leaf of up to four triangles is
+                    // one test, [`mesh_tree`]): fuller leaves, half the nodes.
+                    let mut bvh = Bvh::build_packed(tris.len(), |k| tris[k].bounds(), method);
                     let order = bvh.make_items_contiguous();
                     // Three passes that only read the tree, side by side: the reorder of
                     // the triangles (and their per-corner attributes), the statistics and

@@ -19,11 +19,12 @@ use crate::geom::triangle::{WatertightRay, edge, finish_watertight};
 use crate::geom::{Triangle, TriangleHit};
 use glam::Vec3;
 
-/// Four consecutive triangles of a mesh (in leaf order): pack `p` holds triangles
-/// `4p..4p + 4`, lane `i` triangle `4p + i`, so a leaf's run of triangles is a run of
-/// lanes of one or a few packs, and the packs take what the triangles take (36 bytes a
-/// triangle). 144 bytes; the last pack of a mesh whose length is not a multiple of four
-/// holds zeros in its spare lanes, which no leaf covers.
+/// Up to four consecutive triangles of one leaf of a mesh's tree (in leaf order): a leaf
+/// of `m` triangles has `ceil(m / 4)` packs of its own ([`LeafPacks`]), lane `i` of its
+/// `j`-th pack its triangle `4j + i`, so that a leaf of up to four triangles (the SAH
+/// builder's packed leaves, nearly all of them) is one pack test. 144 bytes (36 a
+/// triangle); a leaf's last pack holds zeros in the lanes past its triangles, which
+/// [`pack_lanes`] leaves out.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(16))]
 pub struct TriPack {
@@ -62,20 +63,49 @@ impl TriPack {
     }
 }
 
-/// The packs of a mesh's triangles (in leaf order), made on all cores.
+/// The packs of four consecutive triangles of `tris`, for tests.
+#[cfg(test)]
 #[must_use]
 pub fn packs(tris: &[Triangle]) -> Vec<TriPack> {
-    use rayon::prelude::*;
-    tris.par_chunks(4).map(TriPack::new).collect()
+    tris.chunks(4).map(TriPack::new).collect()
 }
 
-/// The lanes of pack `p` that the leaf of `count` triangles from `first` covers.
+/// The packs of a mesh's leaves: each leaf's run of triangles in packs of its own, the
+/// leaves in triangle order, and for each pack the index of its lane 0's triangle.
+#[derive(Debug, Clone, Default)]
+pub struct LeafPacks {
+    /// The packs, leaf after leaf.
+    pub packs: Vec<TriPack>,
+    /// `first[k]`: the triangle in lane 0 of pack `k` (lane `i` holds `first[k] + i`).
+    pub first: Vec<u32>,
+}
+
+impl LeafPacks {
+    /// The packs of `tris` (in leaf order) for the leaves `runs`: `(first triangle,
+    /// count)` of every leaf, in triangle order, each leaf starting where the one before
+    /// ends. Made on all cores.
+    #[must_use]
+    pub fn new(tris: &[Triangle], runs: &[(u32, u32)]) -> Self {
+        use rayon::prelude::*;
+        let packs = runs
+            .par_iter()
+            .flat_map_iter(|&(f, c)| tris[f as usize..(f + c) as usize].chunks(4))
+            .map(TriPack::new)
+            .collect();
+        let first = runs
+            .par_iter()
+            .flat_map_iter(|&(f, c)| (0..c.div_ceil(4)).map(move |j| f + 4 * j))
+            .collect();
+        Self { packs, first }
+    }
+}
+
+/// The lanes of a leaf's `j`-th pack that hold its triangles, for a leaf of `count`
+/// (`count > 4 j`).
 #[inline(always)]
 #[must_use]
-pub fn leaf_lanes(p: u32, first: u32, count: u32) -> u32 {
-    let lo = first.max(4 * p) - 4 * p;
-    let hi = (first + count).min(4 * p + 4) - 4 * p;
-    ((1u32 << hi) - 1) & !((1u32 << lo) - 1)
+pub fn pack_lanes(count: u32, j: u32) -> u32 {
+    (1u32 << (count - 4 * j).min(4)) - 1
 }
 
 /// A ray prepared for pack tests: [`WatertightRay::lanes`], with the permutation turned
@@ -351,17 +381,31 @@ mod tests {
 
     #[test]
     fn a_leaf_covers_its_lanes_of_its_packs() {
-        assert_eq!(leaf_lanes(0, 0, 4), 0b1111);
-        assert_eq!(leaf_lanes(0, 1, 2), 0b0110);
-        assert_eq!(leaf_lanes(0, 3, 3), 0b1000);
-        assert_eq!(leaf_lanes(1, 3, 3), 0b0011);
-        assert_eq!(leaf_lanes(2, 3, 9), 0b1111);
-        assert_eq!(leaf_lanes(3, 3, 9), 0b0000);
+        assert_eq!(pack_lanes(1, 0), 0b0001);
+        assert_eq!(pack_lanes(3, 0), 0b0111);
+        assert_eq!(pack_lanes(4, 0), 0b1111);
+        assert_eq!(pack_lanes(9, 0), 0b1111);
+        assert_eq!(pack_lanes(9, 1), 0b1111);
+        assert_eq!(pack_lanes(9, 2), 0b0001);
+        assert_eq!(pack_lanes(8, 1), 0b1111);
         let t = Triangle::new(Vec3::ZERO, Vec3::X, Vec3::Y);
         let u = Triangle::new(Vec3::ZERO, Vec3::Y, Vec3::Z);
         let p = packs(&[t, t, t, t, u]);
         assert_eq!(p.len(), 2);
         assert_eq!(p[1].corners(0), (u.a, u.b, u.c));
         assert_eq!(p[1].corners(1), (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO));
+        // Leaves of 2, 5 and 1 triangles: each its own packs, the first triangles named.
+        let tris: Vec<Triangle> = (0..8)
+            .map(|i| Triangle::new(Vec3::splat(i as f32), Vec3::X, Vec3::Y))
+            .collect();
+        let l = LeafPacks::new(&tris, &[(0, 2), (2, 5), (7, 1)]);
+        assert_eq!(l.first, [0, 2, 6, 7]);
+        assert_eq!(l.packs.len(), 4);
+        for (k, &f) in l.first.iter().enumerate() {
+            assert_eq!(l.packs[k].corners(0).0, tris[f as usize].a);
+        }
+        assert_eq!(l.packs[0].corners(2).0, Vec3::ZERO);
+        assert_eq!(l.packs[2].corners(0).0, Vec3::splat(6.0));
+        assert_eq!(l.packs[2].corners(1).0, Vec3::ZERO);
     }
 }
