@@ -89,7 +89,9 @@ pub struct Accel {
     spheres: sphere_tree::SphereTree,
     triangles: Layer<Triangle>,
     meshes: Layer<u32>,
-    mesh_bvhs: Vec<Option<mesh_tree::MeshBvh>>,
+    /// Each object's mesh tree, if it is a mesh: boxed, so that a scene of 100,000
+    /// spheres holds 8 bytes per object here, not a tree's 112.
+    mesh_bvhs: Vec<Option<Box<mesh_tree::MeshBvh>>>,
     instances: instance::InstanceLayer,
     stats: AccelStats,
 }
@@ -170,7 +172,7 @@ impl Accel {
                     drop(bvh);
                     let wide = mesh_tree::MeshBvh::new(wide, &mesh.triangles);
                     stats.triangle_packs += wide.pack_count();
-                    mesh_bvhs[i] = Some(wide);
+                    mesh_bvhs[i] = Some(Box::new(wide));
                     meshes.push((index, index));
                 }
                 Shape::Instance(_) => {}
