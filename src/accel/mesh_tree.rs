@@ -13,7 +13,8 @@ use super::LazyTriangleRay;
 use super::bvh8::{Bvh8, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, LeafPacks, PackFrame, PackRay, TriPack};
-use crate::geom::numerics::{Kernel, TriangleRay};
+use crate::geom::numerics::Kernel;
+use crate::geom::triangle::WatertightRay;
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 use std::marker::PhantomData;
 
@@ -101,15 +102,19 @@ impl MeshBvh {
         t_max: f32,
     ) -> Option<(u32, TriangleHit)> {
         if K::NUMERICS.watertight_triangles {
-            // The ray's pack form made before the walk: a walk that reaches the mesh's
-            // tree almost always reaches a leaf, and made here it is in the walk's
-            // registers from the start, not checked and reloaded at every leaf.
-            let w = ray.get();
+            // The ray's watertight and pack forms made before the walk: a walk that
+            // reaches the mesh's tree almost always reaches a leaf, and made here they
+            // are in the walk's registers from the start, not checked and reloaded at
+            // every leaf. Made from the query, in registers, not through the lazy
+            // preparation (a store, a reload and a copy of the ray the watertight test
+            // does not use); another mesh the ray enters makes them again, for less
+            // than those cost.
+            let w = WatertightRay::from_query(q);
             let mut leaves = Nearest {
                 packs: &self.packs.packs,
                 firsts: &self.packs.first,
-                ray: PackRay::new(&w.watertight),
-                w,
+                ray: PackRay::new(&w),
+                w: &w,
                 t_min,
                 best: None,
                 frame: PackFrame::default(),
@@ -124,7 +129,7 @@ impl MeshBvh {
             .intersect::<K>(q, stack, t_min, t_max, |pack, count, t_max| {
                 let first = firsts[pack as usize];
                 let (k, h) =
-                    super::nearest_triangle::<K>(tris, first, count, ray.get(), t_min, t_max)?;
+                    super::nearest_triangle::<K>(tris, first, count, ray.get_for(q), t_min, t_max)?;
                 found = Some((k, h));
                 Some(h.t)
             });
@@ -190,7 +195,7 @@ struct Nearest<'a> {
     /// Each pack's first triangle ([`LeafPacks::first`]).
     firsts: &'a [u32],
     /// The ray's watertight preparation and its pack form.
-    w: &'a TriangleRay,
+    w: &'a WatertightRay,
     ray: PackRay,
     t_min: f32,
     /// The nearest hit so far: triangle index and hit.
@@ -216,10 +221,7 @@ impl NearestPacks for Nearest<'_> {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                if let Some(h) =
-                    self.frame
-                        .finish(lane as usize, &self.w.watertight, self.t_min, t_max)
-                {
+                if let Some(h) = self.frame.finish(lane as usize, self.w, self.t_min, t_max) {
                     t_max = h.t;
                     hit = Some(h.t);
                     self.best = Some((self.firsts[k as usize] + lane, h));
@@ -416,7 +418,7 @@ mod tests {
             let target = Vec3::new(-0.95 + 0.1 * i, -0.95 + 0.1 * j, 0.0);
             let ray = Ray::new(o, (target - o).normalize());
             let q = RayQuery::new(ray);
-            let tri_ray = TriangleRay::new(&ray);
+            let tri_ray = crate::geom::numerics::TriangleRay::new(&ray);
             let (mut expect, mut naive) = (None, None);
             plain.intersect::<Robust>(&q, &mut stack, 1e-5, f32::INFINITY, |f, c, t_max| {
                 let (k, h) =
