@@ -82,19 +82,24 @@ pub struct LeafPacks {
 
 impl LeafPacks {
     /// The packs of `tris` (in leaf order) for the leaves `runs`: `(first triangle,
-    /// count)` of every leaf, in triangle order, each leaf starting where the one before
-    /// ends. Made on all cores.
+    /// count)` of every leaf, in triangle order. The packs are made on all cores, each
+    /// written in place (an indexed collect: gathered from per-thread pieces, a 1M-triangle
+    /// mesh's 39 MB of packs were held twice for a moment, the process's peak).
     #[must_use]
     pub fn new(tris: &[Triangle], runs: &[(u32, u32)]) -> Self {
         use rayon::prelude::*;
-        let packs = runs
+        let mut first = Vec::new();
+        let mut len = Vec::new();
+        for &(f, c) in runs {
+            for j in 0..c.div_ceil(4) {
+                first.push(f + 4 * j);
+                len.push((c - 4 * j).min(4) as u8);
+            }
+        }
+        let packs = first
             .par_iter()
-            .flat_map_iter(|&(f, c)| tris[f as usize..(f + c) as usize].chunks(4))
-            .map(TriPack::new)
-            .collect();
-        let first = runs
-            .par_iter()
-            .flat_map_iter(|&(f, c)| (0..c.div_ceil(4)).map(move |j| f + 4 * j))
+            .zip(len.par_iter())
+            .map(|(&f, &n)| TriPack::new(&tris[f as usize..f as usize + usize::from(n)]))
             .collect();
         Self { packs, first }
     }
