@@ -89,7 +89,9 @@ pub struct Accel {
     spheres: sphere_tree::SphereTree,
     triangles: Layer<Triangle>,
     meshes: Layer<u32>,
-    mesh_bvhs: Vec<Option<mesh_tree::MeshBvh>>,
+    /// Each object's mesh tree, if it is a mesh: boxed, so that a scene of 100,000
+    /// spheres holds 8 bytes per object here, not a tree's 112.
+    mesh_bvhs: Vec<Option<Box<mesh_tree::MeshBvh>>>,
     instances: instance::InstanceLayer,
     stats: AccelStats,
 }
@@ -147,7 +149,9 @@ impl Accel {
                 Shape::Triangle(t) => triangles.push((*t, index)),
                 Shape::Mesh(mesh) => {
                     let tris = &mesh.triangles;
-                    let mut bvh = Bvh::build_with(tris.len(), |k| tris[k].bounds(), method);
+                    // Costed for the walk's pack test (a leaf of up to four triangles is
+                    // one test, [`mesh_tree`]): fuller leaves, half the nodes.
+                    let mut bvh = Bvh::build_packed(tris.len(), |k| tris[k].bounds(), method);
                     let order = bvh.make_items_contiguous();
                     // Three passes that only read the tree, side by side: the reorder of
                     // the triangles (and their per-corner attributes), the statistics and
@@ -168,7 +172,7 @@ impl Accel {
                     drop(bvh);
                     let wide = mesh_tree::MeshBvh::new(wide, &mesh.triangles);
                     stats.triangle_packs += wide.pack_count();
-                    mesh_bvhs[i] = Some(wide);
+                    mesh_bvhs[i] = Some(Box::new(wide));
                     meshes.push((index, index));
                 }
                 Shape::Instance(_) => {}
