@@ -14,7 +14,7 @@ use super::bvh8::{Bvh8, NO_BLOCKER, Stack};
 use super::simd8::{NearestPacks, PackLeaves, PackTest};
 use super::tri_pack::{self, LeafPacks, PackFrame, PackRay, TriPack};
 use crate::geom::numerics::Kernel;
-use crate::geom::triangle::{WatertightRay, finish_watertight};
+use crate::geom::triangle::WatertightRay;
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 
 /// The tree of one mesh and its packs.
@@ -284,24 +284,17 @@ impl PackLeaves for Leaves<'_> {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros() as usize;
                 lanes &= lanes - 1;
-                if blocks(&self.frame, lane, self.w, self.t_min, self.t_max) {
+                if self
+                    .frame
+                    .finish(lane, self.w, self.t_min, self.t_max)
+                    .is_some()
+                {
                     return true;
                 }
             }
         }
         false
     }
-}
-
-/// Whether lane `lane` of `frame` (kept by the pack test) is hit within `[t_min, t_max]`:
-/// [`PackFrame::finish`]'s answer, which is the scalar test's. Out of line, as that one:
-/// most leaves keep no lane, and the walk keeps its registers for itself. (Its kept lanes
-/// are mostly the shadow ray's own triangle behind its origin, rejected before the
-/// division.)
-#[inline(never)]
-fn blocks(frame: &PackFrame, lane: usize, w: &WatertightRay, t_min: f32, t_max: f32) -> bool {
-    let (p, e) = frame.lane(lane);
-    finish_watertight(p, e, w, t_min, t_max).is_some()
 }
 
 #[cfg(test)]

@@ -438,7 +438,7 @@ impl Accel {
             .triangles
             .bvh
             .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                any_triangle::<K>(triangles, first, count, tri_ray.get(), t_min, t_max)
+                any_triangle::<K>(triangles, first, count, tri_ray.get_for(&q), t_min, t_max)
             })
         {
             return true;
@@ -496,15 +496,10 @@ impl<'r> LazyTriangleRay<'r> {
         }
     }
 
-    #[inline(always)]
-    fn get(&mut self) -> &TriangleRay {
-        let ray = self.ray;
-        self.prepared.get_or_insert_with(|| TriangleRay::new(ray))
-    }
-
-    /// [`Self::get`] when the ray's query `q` is at hand (`q.ray` is this ray): the same
-    /// preparation, with the reciprocal `q` already holds instead of a second division
-    /// ([`TriangleRay::from_query`]).
+    /// The ray's preparation for triangle tests, made at the first call, from its query
+    /// `q` (`q.ray` is this ray): the reciprocal `q` already holds serves instead of a
+    /// second division ([`TriangleRay::from_query`], the same bits as
+    /// [`TriangleRay::new`]).
     #[inline(always)]
     fn get_for(&mut self, q: &RayQuery) -> &TriangleRay {
         debug_assert!(q.ray == *self.ray);

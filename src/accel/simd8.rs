@@ -106,9 +106,9 @@ pub(super) trait BoxTest {
 /// ([`super::tri_pack`]): the lanes it does not reject. Inlined into the walk like
 /// [`BoxTest`].
 pub(super) trait PackTest {
-    /// The candidate lanes of `p` for the ray `r`. (Both walks now use the framed
-    /// form; this one stays the reference the tests check both instruction sets with.)
-    #[allow(dead_code)]
+    /// The candidate lanes of `p` for the ray `r`. (Both walks use the framed form;
+    /// this one is the reference the tests check both instruction sets with.)
+    #[cfg(test)]
     fn candidates(p: &TriPack, r: &PackRay) -> u32;
     /// The same lanes, and the pack in the ray's frame written to `out` ([`PackFrame`])
     /// for the scalar test's finish of the lanes kept.
@@ -116,7 +116,7 @@ pub(super) trait PackTest {
 }
 
 /// What a nearest-hit walk over packed leaves does at a leaf (a leaf child's `first` is
-/// its first triangle, `count` its triangle count): tests it for the nearest hit before
+/// its first pack, `count` its triangle count): tests it for the nearest hit before
 /// `t_max` and returns its distance. Generic over the pack test, as [`PackLeaves`].
 pub(super) trait NearestPacks {
     /// Tests the leaf.
@@ -165,6 +165,7 @@ impl BoxTest for Sse {
 }
 
 impl PackTest for Sse {
+    #[cfg(test)]
     #[inline(always)]
     fn candidates(p: &TriPack, r: &PackRay) -> u32 {
         tri_pack::candidates(p, r)
@@ -272,6 +273,7 @@ fn avx2_slab<const FIX_NAN: bool>(
 /// [`tri_pack::candidates`], in the same order, lane for lane.
 #[cfg(target_arch = "x86_64")]
 impl PackTest for Avx2 {
+    #[cfg(test)]
     #[inline(always)]
     fn candidates(p: &TriPack, r: &PackRay) -> u32 {
         avx2_pack_frame(p, r).0

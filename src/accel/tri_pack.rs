@@ -52,7 +52,7 @@ impl TriPack {
 
     /// The corners of lane `lane`'s triangle (the mesh's own values, copied; the walks
     /// read a kept lane from its [`PackFrame`] instead, the tests from here).
-    #[allow(dead_code)]
+    #[cfg(test)]
     #[inline(always)]
     #[must_use]
     pub fn corners(&self, lane: usize) -> (Vec3, Vec3, Vec3) {
@@ -186,7 +186,7 @@ fn kept(e: [f32; 3]) -> bool {
 /// scalar test's: `p - origin` per component, `x + sx * z`, [`edge`], and its sign rule
 /// (rejected when no edge function is 0 and they have both signs). The walks use
 /// [`candidates_framed`]; this is the reference the tests check it and AVX2 against.
-#[allow(dead_code)]
+#[cfg(test)]
 #[inline(always)]
 #[must_use]
 pub fn candidates(p: &TriPack, r: &PackRay) -> u32 {
@@ -202,18 +202,10 @@ pub fn candidates(p: &TriPack, r: &PackRay) -> u32 {
 /// corner `c`'s sheared x, y and unscaled z (row `3c + j`), rows 9-11 the edge functions.
 /// The scalar test's finish ([`finish_watertight`]) takes a kept lane from here instead of
 /// repeating its first step.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 #[repr(C, align(16))]
 pub struct PackFrame {
     pub(super) rows: [[f32; 4]; 12],
-}
-
-impl Default for PackFrame {
-    fn default() -> Self {
-        Self {
-            rows: [[0.0; 4]; 12],
-        }
-    }
 }
 
 impl PackFrame {
