@@ -263,10 +263,20 @@ impl Bvh {
             }
         };
         let mut sizes: Vec<usize> = Vec::new();
-        let mut stack = vec![(0usize, 0usize)];
-        while let Some((i, depth)) = stack.pop() {
-            let n = &self.nodes[i];
-            s.depth = s.depth.max(depth);
+        // In array order, which is depth first (a node's children follow it), so the
+        // pass reads the nodes front to back instead of jumping to every second child (on
+        // a 1M-triangle mesh, 17 MB of nodes read out of order took 30 ms). Each node's
+        // depth is noted by its parent; a slot no parent names is not part of the tree.
+        const UNREACHED: u8 = u8::MAX;
+        const _: () = assert!(DEPTH_BOUND < UNREACHED as usize);
+        let mut depths = vec![UNREACHED; self.nodes.len()];
+        depths[0] = 0;
+        for (i, n) in self.nodes.iter().enumerate() {
+            let depth = depths[i];
+            if depth == UNREACHED {
+                continue;
+            }
+            s.depth = s.depth.max(usize::from(depth));
             if n.is_leaf() {
                 s.leaves += 1;
                 s.items += n.count as usize;
@@ -281,8 +291,13 @@ impl Bvh {
             } else {
                 s.sah_cost += relative(&n.bounds) * f64::from(sah::TRAVERSAL_COST);
                 s.inner_nodes += 1;
-                stack.push((i + 1, depth + 1));
-                stack.push((n.offset as usize, depth + 1));
+                let right = n.offset as usize;
+                assert!(
+                    right > i + 1 && right < self.nodes.len(),
+                    "a node's children follow it"
+                );
+                depths[i + 1] = depth + 1;
+                depths[right] = depth + 1;
             }
         }
         s.leaf_sizes = sizes
