@@ -17,11 +17,14 @@ use super::bvh::{Bvh, DEPTH_BOUND};
 use super::simd8::{self, BoxTest, NearestPacks, PackLeaves, Query8, Sse};
 use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
+use rayon::prelude::*;
 
 /// Child boxes (lane `i` is child `i`) and what each child is. 256 bytes, four cache
-/// lines, aligned so that each row of eight bounds is one aligned AVX load.
+/// lines, aligned to a cache line: each row of eight bounds is one aligned AVX load, and
+/// a node is four whole lines (aligned to 32 only, a node could start in the middle of a
+/// line and span five).
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(32))]
+#[repr(C, align(64))]
 pub struct Node8 {
     /// Rows 0-2: minimum x, y, z of the eight children; rows 3-5: maximum x, y, z.
     pub(super) bounds: [[f32; 8]; 6],
@@ -37,6 +40,40 @@ pub struct Node8 {
 const _: () = assert!(std::mem::size_of::<Node8>() == 256);
 
 impl Node8 {
+    /// A node of `len` children (lanes `0..len`), all still empty: boxes that no ray
+    /// enters, no counts.
+    fn blank(len: usize) -> Self {
+        Self {
+            bounds: [
+                [f32::INFINITY; 8],
+                [f32::INFINITY; 8],
+                [f32::INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+                [f32::NEG_INFINITY; 8],
+            ],
+            child: [0; 8],
+            count: [EMPTY; 8],
+            lanes: (1u32 << len) - 1,
+        }
+    }
+
+    /// Makes lane `lane` the child of binary node `n`: its box, and its items (a leaf)
+    /// or `inner`, the index of the wide node made for it.
+    fn set_lane(&mut self, lane: usize, n: &super::bvh::Node, inner: u32) {
+        for axis in 0..3 {
+            self.bounds[axis][lane] = n.bounds.min[axis];
+            self.bounds[3 + axis][lane] = n.bounds.max[axis];
+        }
+        if n.is_leaf() {
+            self.child[lane] = n.offset;
+            self.count[lane] = n.count;
+        } else {
+            self.child[lane] = inner;
+            self.count[lane] = 0;
+        }
+    }
+
     /// Bit `i` set when child `i` is an inner node (its count is 0; an empty slot's is
     /// [`EMPTY`], a leaf's its item count), from the eight counts at once.
     #[inline(always)]
@@ -138,6 +175,12 @@ impl Bvh8 {
     /// of the tree and leaves many nodes of two or three children below.
     #[must_use]
     pub fn from_binary_filled(bvh: &Bvh) -> Self {
+        Self::from_binary_filled_with(bvh, PARALLEL_NODES)
+    }
+
+    /// [`Self::from_binary_filled`], making wide subtrees of at least `parallel` nodes
+    /// on another thread (the tree is the same whatever `parallel` is).
+    fn from_binary_filled_with(bvh: &Bvh, parallel: usize) -> Self {
         let nodes2 = bvh.nodes();
         let mut out = Self::default();
         if nodes2.is_empty() {
@@ -151,22 +194,21 @@ impl Bvh8 {
         let mut plan = vec![Plan::default(); nodes2.len()];
         let root_area = nodes2[0].bounds.surface_area().max(f32::MIN_POSITIVE);
         plan_subtree(nodes2, 0, nodes2.len(), &mut plan, 1.0 / root_area);
-        // The nodes are counted first and reserved once: grown by doubling (and shrunk
-        // at the end), a 1M-triangle mesh's 27 MB of nodes briefly took 60 MB, the
-        // process's peak.
-        out.nodes.reserve_exact(count_planned(nodes2, &plan, 0));
-        let index = out.collapse_planned(nodes2, &plan, 0);
-        out.root = (index, 0);
+        // The plan counts every subtree's wide nodes, so the nodes are made at once in
+        // their final places: each subtree's in its own part of the array, large ones on
+        // all cores, in the order a depth-first collapse appends them (a node, then the
+        // subtree of each inner child in lane order). Allocated once at its size (grown by
+        // doubling, a 1M-triangle mesh's 27 MB of nodes briefly took 60 MB, the process's
+        // peak) and blanked on all cores.
+        let total = plan[0].wide as usize;
+        (0..total)
+            .into_par_iter()
+            .map(|_| Node8::blank(0))
+            .collect_into_vec(&mut out.nodes);
+        fill_planned(nodes2, &plan, 0, &mut out.nodes, 0, parallel);
+        out.root = (0, 0);
         debug_assert_eq!(out.nodes.len(), out.nodes.capacity());
         out
-    }
-
-    /// Builds the wide node for binary inner node `i` by `plan`; returns its index.
-    fn collapse_planned(&mut self, nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> u32 {
-        let (kids, len) = planned_kids(nodes2, plan, i);
-        self.push_node(nodes2, &kids[..len], |wide, c| {
-            wide.collapse_planned(nodes2, plan, c)
-        })
     }
 
     /// Builds the wide node for binary inner node `i`; returns its index.
@@ -204,33 +246,12 @@ impl Bvh8 {
         mut inner: impl FnMut(&mut Self, usize) -> u32,
     ) -> u32 {
         let index = self.nodes.len();
-        let mut node = Node8 {
-            bounds: [
-                [f32::INFINITY; 8],
-                [f32::INFINITY; 8],
-                [f32::INFINITY; 8],
-                [f32::NEG_INFINITY; 8],
-                [f32::NEG_INFINITY; 8],
-                [f32::NEG_INFINITY; 8],
-            ],
-            child: [0; 8],
-            count: [EMPTY; 8],
-            lanes: (1u32 << kids.len()) - 1,
-        };
+        let mut node = Node8::blank(kids.len());
         self.nodes.push(node);
         for (lane, &c) in kids.iter().enumerate() {
             let n = nodes2[c];
-            for axis in 0..3 {
-                node.bounds[axis][lane] = n.bounds.min[axis];
-                node.bounds[3 + axis][lane] = n.bounds.max[axis];
-            }
-            if n.is_leaf() {
-                node.child[lane] = n.offset;
-                node.count[lane] = n.count;
-            } else {
-                node.child[lane] = inner(self, c);
-                node.count[lane] = 0;
-            }
+            let child = if n.is_leaf() { 0 } else { inner(self, c) };
+            node.set_lane(lane, &n, child);
         }
         self.nodes[index] = node;
         index as u32
@@ -304,6 +325,13 @@ impl Bvh8 {
         count: u32,
     ) -> bool {
         simd8::any_packs(self.avx2, leaves, first, count)
+    }
+
+    /// Asks the processor to fetch node `i`'s four cache lines ahead of its test (a hint
+    /// only: nothing is read, and an index past the end fetches nothing useful).
+    #[inline(always)]
+    fn prefetch(&self, i: u32) {
+        simd8::prefetch_node(self.nodes.as_ptr().wrapping_add(i as usize));
     }
 
     /// The box of the whole tree.
@@ -391,6 +419,11 @@ impl Bvh8 {
                         let lane = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
                         debug_assert!(n.count[lane] != EMPTY);
+                        if n.count[lane] == 0 {
+                            // mesh4: a pending inner node's lines are fetched while
+                            // the nearer subtree is walked.
+                            self.prefetch(n.child[lane]);
+                        }
                         let e = Entry {
                             child: n.child[lane],
                             count: n.count[lane],
@@ -472,6 +505,13 @@ impl Bvh8 {
             // nothing but which blocker is found first.
             let inner = mask & n.inner_lanes();
             let mut leaves = mask & !inner;
+            // mesh4: the inner nodes to be pushed are fetched while the leaves are tested.
+            let mut ahead = inner;
+            while ahead != 0 {
+                let lane = ahead.trailing_zeros() as usize;
+                ahead &= ahead - 1;
+                self.prefetch(n.child[lane]);
+            }
             while leaves != 0 {
                 let lane = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;
@@ -512,6 +552,9 @@ struct Plan {
     /// Bit `j`: with at most `j` lanes, the node is opened (its children's lanes take its
     /// place) rather than kept as one lane (then it is a wide node of its own).
     open: u16,
+    /// The number of wide nodes the collapse makes for this node's subtree when the node
+    /// is a wide node (it and the wide nodes below it), for [`fill_planned`].
+    wide: u32,
 }
 
 /// Fills the plan of the subtree of binary node `i`, which is the nodes `i..end`, into
@@ -565,54 +608,113 @@ fn plan_subtree(
             p.open |= 1 << j;
         }
     }
+    // The node's wide subtree: its lanes (the subtree below is planned) and theirs.
+    let (kids, len) = planned_kids(nodes2, plan, i, i);
+    plan[0].wide = 1 + kids[..len]
+        .iter()
+        .filter(|&&c| !nodes2[c].is_leaf())
+        .map(|&c| plan[c - i].wide)
+        .sum::<u32>();
     forest
 }
 
 /// The lanes of the wide node that `plan` makes for binary inner node `i`, and how many.
-fn planned_kids(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> ([usize; 8], usize) {
-    let (mut kids, mut len) = ([0usize; 8], 0);
-    let a = plan[i].split[8] as usize;
-    expand(nodes2, plan, i + 1, a, &mut kids, &mut len);
-    let b = 8 - a;
-    expand(
-        nodes2,
-        plan,
-        nodes2[i].offset as usize,
-        b,
-        &mut kids,
-        &mut len,
-    );
-    (kids, len)
-}
-
-/// The number of wide nodes [`Bvh8::collapse_planned`] makes for binary inner node `i`.
-fn count_planned(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> usize {
-    let (kids, len) = planned_kids(nodes2, plan, i);
-    1 + kids[..len]
-        .iter()
-        .filter(|&&c| !nodes2[c].is_leaf())
-        .map(|&c| count_planned(nodes2, plan, c))
-        .sum::<usize>()
-}
-
-/// Appends to `kids` the lanes that binary node `c` takes given at most `j` of them.
-fn expand(
+/// `plan` holds the plans of binary nodes `base..` (node `k`'s at `k - base`).
+fn planned_kids(
     nodes2: &[super::bvh::Node],
     plan: &[Plan],
-    c: usize,
-    j: usize,
-    kids: &mut [usize; 8],
-    len: &mut usize,
-) {
-    let n = nodes2[c];
-    if n.is_leaf() || j < 2 || plan[c].open & (1 << j) == 0 {
-        kids[*len] = c;
-        *len += 1;
-        return;
+    base: usize,
+    i: usize,
+) -> ([usize; 8], usize) {
+    let mut lanes = Lanes {
+        nodes2,
+        plan,
+        base,
+        kids: [0; 8],
+        len: 0,
+    };
+    let a = plan[i - base].split[8] as usize;
+    lanes.expand(i + 1, a);
+    lanes.expand(nodes2[i].offset as usize, 8 - a);
+    (lanes.kids, lanes.len)
+}
+
+/// The lanes [`planned_kids`] gathers.
+struct Lanes<'a> {
+    nodes2: &'a [super::bvh::Node],
+    plan: &'a [Plan],
+    /// The binary node whose plan is `plan[0]`.
+    base: usize,
+    kids: [usize; 8],
+    len: usize,
+}
+
+impl Lanes<'_> {
+    /// Appends the lanes that binary node `c` takes given at most `j` of them.
+    fn expand(&mut self, c: usize, j: usize) {
+        let n = self.nodes2[c];
+        let p = self.plan[c - self.base];
+        if n.is_leaf() || j < 2 || p.open & (1 << j) == 0 {
+            self.kids[self.len] = c;
+            self.len += 1;
+            return;
+        }
+        let a = p.split[j] as usize;
+        self.expand(c + 1, a);
+        self.expand(n.offset as usize, j - a);
     }
-    let a = plan[c].split[j] as usize;
-    expand(nodes2, plan, c + 1, a, kids, len);
-    expand(nodes2, plan, n.offset as usize, j - a, kids, len);
+}
+
+/// Wide subtrees of at least this many nodes are made on another thread.
+const PARALLEL_NODES: usize = 2048;
+
+/// Writes the wide node that `plan` makes for binary inner node `i` into `out[0]` and
+/// the wide nodes below it after it, each inner lane's subtree in lane order: `out` is
+/// exactly that subtree's part of the array, which starts at node `index`. Subtrees of
+/// at least `parallel_from` nodes are made side by side.
+fn fill_planned(
+    nodes2: &[super::bvh::Node],
+    plan: &[Plan],
+    i: usize,
+    out: &mut [Node8],
+    index: u32,
+    parallel_from: usize,
+) {
+    debug_assert_eq!(out.len(), plan[i].wide as usize);
+    let parallel = out.len() >= parallel_from;
+    let (kids, len) = planned_kids(nodes2, plan, 0, i);
+    let Some((head, mut rest)) = out.split_first_mut() else {
+        return;
+    };
+    let mut node = Node8::blank(len);
+    let mut next = index + 1;
+    // The large subtrees below, made side by side once this node is written.
+    let mut jobs = Vec::new();
+    for (lane, &c) in kids[..len].iter().enumerate() {
+        let n = nodes2[c];
+        if n.is_leaf() {
+            node.set_lane(lane, &n, 0);
+            continue;
+        }
+        node.set_lane(lane, &n, next);
+        let (part, tail) = std::mem::take(&mut rest).split_at_mut(plan[c].wide as usize);
+        rest = tail;
+        if parallel {
+            jobs.push((c, part, next));
+        } else {
+            fill_planned(nodes2, plan, c, part, next, parallel_from);
+        }
+        next += plan[c].wide;
+    }
+    *head = node;
+    debug_assert!(rest.is_empty());
+    if !jobs.is_empty() {
+        rayon::scope(|s| {
+            for (c, part, at) in jobs {
+                s.spawn(move |_| fill_planned(nodes2, plan, c, part, at, parallel_from));
+            }
+        });
+    }
 }
 
 /// Leaf access for the sphere tree ([`super::sphere_tree`], the `spheres` engineer's
@@ -719,6 +821,62 @@ mod tests {
             })
             .sum();
         assert_eq!(inner + 1, filled.len());
+    }
+
+    /// The filled collapse writes the same nodes, bit for bit, whether its subtrees are
+    /// made one after another or side by side (from every node down, and from the
+    /// default size), in depth-first order: each inner lane's node follows the subtree
+    /// of the lane before it.
+    #[test]
+    fn the_filled_collapse_is_the_same_made_in_parallel() {
+        let mut rng = crate::rng::Rng::seeded(0x9e37_79b9_7f4a_7c15);
+        for n in [2, 9, 300, 5000, 100_000] {
+            // Small boxes at random places (the `boxes` lattice repeats itself).
+            let b: Vec<Aabb> = (0..n)
+                .map(|_| {
+                    let p = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 100.0;
+                    Aabb::new(p, p + Vec3::splat(0.2))
+                })
+                .collect();
+            let mut bvh = Bvh::build_packed(n, |k| b[k], SplitMethod::Sah);
+            bvh.make_items_contiguous();
+            let serial = Bvh8::from_binary_filled_with(&bvh, usize::MAX);
+            let bits = |t: &Bvh8| {
+                t.nodes
+                    .iter()
+                    .map(|n| {
+                        let b: Vec<u32> = n.bounds.iter().flatten().map(|v| v.to_bits()).collect();
+                        (b, n.child, n.count, n.lanes)
+                    })
+                    .collect::<Vec<_>>()
+            };
+            for parallel in [1, 2, PARALLEL_NODES] {
+                let t = Bvh8::from_binary_filled_with(&bvh, parallel);
+                assert_eq!(t.root, serial.root, "n = {n}");
+                assert_eq!(bits(&t), bits(&serial), "n = {n}, parallel from {parallel}");
+            }
+            assert!(
+                n < 100_000 || serial.len() > 2 * PARALLEL_NODES,
+                "{}",
+                serial.len()
+            );
+            // Depth-first: the subtree sizes, read back from the tree, place every node.
+            fn size(t: &Bvh8, i: usize) -> usize {
+                let n = &t.nodes[i];
+                let mut next = i + 1;
+                for lane in 0..8 {
+                    if n.lanes & (1 << lane) != 0 && n.count[lane] == 0 {
+                        assert_eq!(n.child[lane] as usize, next);
+                        next += size(t, next);
+                    }
+                }
+                next - i
+            }
+            if !serial.is_empty() {
+                assert_eq!(size(&serial, 0), serial.len());
+            }
+            assert_eq!(leaf_lanes(&serial), leaf_lanes(&Bvh8::from_binary(&bvh)));
+        }
     }
 
     fn leaves<K: Kernel>(wide: &Bvh8, q: &RayQuery, stack: &mut Stack) -> Vec<u32> {

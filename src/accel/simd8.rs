@@ -11,7 +11,7 @@
 //! because the call is made only when [`has_avx2`] said so (the flag a tree records when
 //! it is built). The other `unsafe` blocks are loads and stores that are always in
 //! bounds: eight `f32` of a node's bounds row (aligned: rows are 32 bytes in a node
-//! aligned to 32, and the row indices a ray chooses are below 6), of a `[f32; 8]`, four of
+//! aligned to 64, and the row indices a ray chooses are below 6), of a `[f32; 8]`, four of
 //! a pack's `[f32; 4]` row, the eight `u16` child counts of a node (SSE2, which every
 //! x86-64 processor has: [`zero_lanes`]), and the stores of four f32 into a row of a
 //! [`PackFrame`]. Nothing else here is `unsafe`.
@@ -78,7 +78,7 @@ impl Query8 {
     }
 }
 
-const _: () = assert!(std::mem::align_of::<Node8>() == 32);
+const _: () = assert!(std::mem::align_of::<Node8>() == 64);
 
 /// Whether this processor has AVX2.
 #[must_use]
@@ -251,7 +251,7 @@ fn avx2_slab<const FIX_NAN: bool>(
     // SAFETY: as in `avx2_test`, its only caller. The rows `near` and `far` are below 6
     // (`Query8::new` makes them so, and its fields are private to this module), so each
     // load reads eight f32 of one row of `bounds`; a row starts at a multiple of 32 bytes
-    // in a node aligned to 32 (asserted below), as the aligned load requires.
+    // in a node aligned to 64 (asserted above), as the aligned load requires.
     unsafe {
         let rows = n.bounds.as_ptr();
         let lo = _mm256_load_ps(rows.add(q.near[axis]).cast::<f32>());
@@ -578,6 +578,30 @@ pub(super) fn any_packs<L: PackLeaves>(avx2: bool, leaves: &mut L, first: u32, c
     }
     let _ = avx2;
     leaves.any::<Sse>(first, count)
+}
+
+/// Asks the processor to fetch the four cache lines of the node at `node` into its caches
+/// (mesh4's prefetch of the walks' pending nodes). A prefetch is a hint: it reads nothing
+/// the program sees and never faults, whatever the address, so any pointer will do; SSE's
+/// `prefetcht0` is in the x86-64 baseline. Elsewhere, nothing.
+#[inline(always)]
+pub(super) fn prefetch_node(node: *const Node8) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = node.cast::<i8>();
+        // SAFETY: a prefetch neither reads nor writes memory the program can observe and
+        // cannot fault, so no address is unsafe; the offsets are computed with
+        // `wrapping_add`, which is defined for any pointer.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(192));
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = node;
 }
 
 /// Bit `i` set when `count[i]` is 0 (a wide node's inner children, [`super::bvh8`]): one
