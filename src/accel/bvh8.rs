@@ -18,6 +18,7 @@ use super::simd8::{self, BoxTest, NearestPacks, PackLeaves, Query8, Sse};
 use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// Child boxes (lane `i` is child `i`) and what each child is. 256 bytes, four cache
 /// lines, aligned to a cache line: each row of eight bounds is one aligned AVX load, and
@@ -194,18 +195,24 @@ impl Bvh8 {
         let mut plan = vec![Plan::default(); nodes2.len()];
         let root_area = nodes2[0].bounds.surface_area().max(f32::MIN_POSITIVE);
         plan_subtree(nodes2, 0, nodes2.len(), &mut plan, 1.0 / root_area);
-        // The plan counts every subtree's wide nodes, so the nodes are made at once in
-        // their final places: each subtree's in its own part of the array, large ones on
-        // all cores, in the order a depth-first collapse appends them (a node, then the
-        // subtree of each inner child in lane order). Allocated once at its size (grown by
-        // doubling, a 1M-triangle mesh's 27 MB of nodes briefly took 60 MB, the process's
-        // peak) and blanked on all cores.
-        let total = plan[0].wide as usize;
+        // Every wide subtree's node count first (on all cores), so that the nodes are
+        // then made at once in their final places: each subtree's in its own part of the
+        // array, large ones on all cores, in the order a depth-first collapse appends
+        // them (a node, then the subtree of each inner child in lane order). Allocated
+        // once at its size (grown by doubling, a 1M-triangle mesh's 27 MB of nodes
+        // briefly took 60 MB, the process's peak) and blanked on all cores.
+        let wide: Vec<AtomicU32> = (0..nodes2.len()).map(|_| AtomicU32::new(0)).collect();
+        let planned = Planned {
+            nodes2,
+            plan: &plan,
+            wide: &wide,
+        };
+        let total = planned.count(0, 0) as usize;
         (0..total)
             .into_par_iter()
             .map(|_| Node8::blank(0))
             .collect_into_vec(&mut out.nodes);
-        fill_planned(nodes2, &plan, 0, &mut out.nodes, 0, parallel);
+        planned.fill(0, &mut out.nodes, 0, parallel);
         out.root = (0, 0);
         debug_assert_eq!(out.nodes.len(), out.nodes.capacity());
         out
@@ -552,9 +559,6 @@ struct Plan {
     /// Bit `j`: with at most `j` lanes, the node is opened (its children's lanes take its
     /// place) rather than kept as one lane (then it is a wide node of its own).
     open: u16,
-    /// The number of wide nodes the collapse makes for this node's subtree when the node
-    /// is a wide node (it and the wide nodes below it), for [`fill_planned`].
-    wide: u32,
 }
 
 /// Fills the plan of the subtree of binary node `i`, which is the nodes `i..end`, into
@@ -608,32 +612,18 @@ fn plan_subtree(
             p.open |= 1 << j;
         }
     }
-    // The node's wide subtree: its lanes (the subtree below is planned) and theirs.
-    let (kids, len) = planned_kids(nodes2, plan, i, i);
-    plan[0].wide = 1 + kids[..len]
-        .iter()
-        .filter(|&&c| !nodes2[c].is_leaf())
-        .map(|&c| plan[c - i].wide)
-        .sum::<u32>();
     forest
 }
 
 /// The lanes of the wide node that `plan` makes for binary inner node `i`, and how many.
-/// `plan` holds the plans of binary nodes `base..` (node `k`'s at `k - base`).
-fn planned_kids(
-    nodes2: &[super::bvh::Node],
-    plan: &[Plan],
-    base: usize,
-    i: usize,
-) -> ([usize; 8], usize) {
+fn planned_kids(nodes2: &[super::bvh::Node], plan: &[Plan], i: usize) -> ([usize; 8], usize) {
     let mut lanes = Lanes {
         nodes2,
         plan,
-        base,
         kids: [0; 8],
         len: 0,
     };
-    let a = plan[i - base].split[8] as usize;
+    let a = plan[i].split[8] as usize;
     lanes.expand(i + 1, a);
     lanes.expand(nodes2[i].offset as usize, 8 - a);
     (lanes.kids, lanes.len)
@@ -643,8 +633,6 @@ fn planned_kids(
 struct Lanes<'a> {
     nodes2: &'a [super::bvh::Node],
     plan: &'a [Plan],
-    /// The binary node whose plan is `plan[0]`.
-    base: usize,
     kids: [usize; 8],
     len: usize,
 }
@@ -653,7 +641,7 @@ impl Lanes<'_> {
     /// Appends the lanes that binary node `c` takes given at most `j` of them.
     fn expand(&mut self, c: usize, j: usize) {
         let n = self.nodes2[c];
-        let p = self.plan[c - self.base];
+        let p = self.plan[c];
         if n.is_leaf() || j < 2 || p.open & (1 << j) == 0 {
             self.kids[self.len] = c;
             self.len += 1;
@@ -668,52 +656,86 @@ impl Lanes<'_> {
 /// Wide subtrees of at least this many nodes are made on another thread.
 const PARALLEL_NODES: usize = 2048;
 
-/// Writes the wide node that `plan` makes for binary inner node `i` into `out[0]` and
-/// the wide nodes below it after it, each inner lane's subtree in lane order: `out` is
-/// exactly that subtree's part of the array, which starts at node `index`. Subtrees of
-/// at least `parallel_from` nodes are made side by side.
-fn fill_planned(
-    nodes2: &[super::bvh::Node],
-    plan: &[Plan],
-    i: usize,
-    out: &mut [Node8],
-    index: u32,
-    parallel_from: usize,
-) {
-    debug_assert_eq!(out.len(), plan[i].wide as usize);
-    let parallel = out.len() >= parallel_from;
-    let (kids, len) = planned_kids(nodes2, plan, 0, i);
-    let Some((head, mut rest)) = out.split_first_mut() else {
-        return;
-    };
-    let mut node = Node8::blank(len);
-    let mut next = index + 1;
-    // The large subtrees below, made side by side once this node is written.
-    let mut jobs = Vec::new();
-    for (lane, &c) in kids[..len].iter().enumerate() {
-        let n = nodes2[c];
-        if n.is_leaf() {
-            node.set_lane(lane, &n, 0);
-            continue;
-        }
-        node.set_lane(lane, &n, next);
-        let (part, tail) = std::mem::take(&mut rest).split_at_mut(plan[c].wide as usize);
-        rest = tail;
-        if parallel {
-            jobs.push((c, part, next));
+/// Wide nodes this close to the root count their subtrees on all cores.
+const PARALLEL_DEPTH: usize = 3;
+
+/// A planned collapse ([`plan_subtree`]) being carried out.
+struct Planned<'a> {
+    nodes2: &'a [super::bvh::Node],
+    plan: &'a [Plan],
+    /// `wide[i]`: for a binary node `i` that becomes a wide node, the number of wide
+    /// nodes of its subtree (it and those below it), once [`Self::count`] has run.
+    wide: &'a [AtomicU32],
+}
+
+impl Planned<'_> {
+    /// Counts (and notes in `wide`) the wide nodes of the subtree of binary inner node
+    /// `i`, a wide node at wide depth `depth`.
+    fn count(&self, i: usize, depth: usize) -> u32 {
+        let (kids, len) = planned_kids(self.nodes2, self.plan, i);
+        let inner = kids[..len]
+            .iter()
+            .copied()
+            .filter(|&c| !self.nodes2[c].is_leaf());
+        let below: u32 = if depth < PARALLEL_DEPTH {
+            inner
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|c| self.count(c, depth + 1))
+                .sum()
         } else {
-            fill_planned(nodes2, plan, c, part, next, parallel_from);
-        }
-        next += plan[c].wide;
+            inner.map(|c| self.count(c, depth + 1)).sum()
+        };
+        self.wide[i].store(1 + below, Ordering::Relaxed);
+        1 + below
     }
-    *head = node;
-    debug_assert!(rest.is_empty());
-    if !jobs.is_empty() {
-        rayon::scope(|s| {
-            for (c, part, at) in jobs {
-                s.spawn(move |_| fill_planned(nodes2, plan, c, part, at, parallel_from));
+
+    /// The count [`Self::count`] noted for binary node `c`.
+    fn size(&self, c: usize) -> u32 {
+        self.wide[c].load(Ordering::Relaxed)
+    }
+
+    /// Writes the wide node for binary inner node `i` into `out[0]` and the wide nodes
+    /// below it after it, each inner lane's subtree in lane order: `out` is exactly that
+    /// subtree's part of the array, which starts at node `index`. Subtrees of at least
+    /// `parallel_from` nodes are made side by side.
+    fn fill(&self, i: usize, out: &mut [Node8], index: u32, parallel_from: usize) {
+        debug_assert_eq!(out.len(), self.size(i) as usize);
+        let parallel = out.len() >= parallel_from;
+        let (kids, len) = planned_kids(self.nodes2, self.plan, i);
+        let Some((head, mut rest)) = out.split_first_mut() else {
+            return;
+        };
+        let mut node = Node8::blank(len);
+        let mut next = index + 1;
+        // The large subtrees below, made side by side once this node is written.
+        let mut jobs = Vec::new();
+        for (lane, &c) in kids[..len].iter().enumerate() {
+            let n = self.nodes2[c];
+            if n.is_leaf() {
+                node.set_lane(lane, &n, 0);
+                continue;
             }
-        });
+            node.set_lane(lane, &n, next);
+            let size = self.size(c);
+            let (part, tail) = std::mem::take(&mut rest).split_at_mut(size as usize);
+            rest = tail;
+            if parallel {
+                jobs.push((c, part, next));
+            } else {
+                self.fill(c, part, next, parallel_from);
+            }
+            next += size;
+        }
+        *head = node;
+        debug_assert!(rest.is_empty());
+        if !jobs.is_empty() {
+            rayon::scope(|s| {
+                for (c, part, at) in jobs {
+                    s.spawn(move |_| self.fill(c, part, at, parallel_from));
+                }
+            });
+        }
     }
 }
 
