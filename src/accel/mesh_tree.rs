@@ -113,7 +113,7 @@ impl MeshBvh {
                 packs: &self.packs.packs,
                 firsts: &self.packs.first,
                 ray: PackRay::new(&w),
-                w: &w,
+                sz: w.sz(),
                 t_min,
                 best: None,
                 frame: PackFrame::default(),
@@ -231,9 +231,10 @@ struct Nearest<'a> {
     packs: &'a [TriPack],
     /// Each pack's first triangle ([`LeafPacks::first`]).
     firsts: &'a [u32],
-    /// The ray's watertight preparation and its pack form.
-    w: &'a WatertightRay,
+    /// The ray's pack form, and the scale of z of its watertight preparation (all the
+    /// finish needs of it: the preparation itself need not be kept in memory).
     ray: PackRay,
+    sz: f32,
     t_min: f32,
     /// The nearest hit so far: triangle index and hit.
     best: Option<(u32, TriangleHit)>,
@@ -258,7 +259,10 @@ impl NearestPacks for Nearest<'_> {
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                if let Some(h) = self.frame.finish(lane as usize, self.w, self.t_min, t_max) {
+                if let Some(h) = self
+                    .frame
+                    .finish_scaled(lane as usize, self.sz, self.t_min, t_max)
+                {
                     t_max = h.t;
                     hit = Some(h.t);
                     self.best = Some((self.firsts[k as usize] + lane, h));

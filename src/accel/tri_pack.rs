@@ -223,9 +223,9 @@ impl PackFrame {
 
     /// The scalar test's finish of lane `lane` (which the pack test kept) within
     /// `[t_min, t_max]`: the hit [`crate::geom::triangle::intersect_watertight_prepared`]
-    /// finds for that triangle, bit for bit. Out of line: most leaves keep no lane, and
-    /// the walk that calls it keeps its registers for itself.
-    #[inline(never)]
+    /// finds for that triangle, bit for bit ([`Self::finish_scaled`] with the ray's
+    /// scale of z, all it needs of `w`).
+    #[inline(always)]
     #[must_use]
     pub fn finish(
         &self,
@@ -234,8 +234,24 @@ impl PackFrame {
         t_min: f32,
         t_max: f32,
     ) -> Option<TriangleHit> {
+        self.finish_scaled(lane, w.sz(), t_min, t_max)
+    }
+
+    /// [`Self::finish`] for a ray whose scale of z is `sz` ([`WatertightRay::sz`]). Out
+    /// of line: most leaves keep no lane, and the walk that calls it keeps its registers
+    /// for itself; given the scale, not the ray's preparation, so that the walk need not
+    /// keep that in memory for it.
+    #[inline(never)]
+    #[must_use]
+    pub fn finish_scaled(
+        &self,
+        lane: usize,
+        sz: f32,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<TriangleHit> {
         let (p, e) = self.lane(lane);
-        finish_watertight(p, e, w, t_min, t_max)
+        finish_watertight(p, e, sz, t_min, t_max)
     }
 }
 

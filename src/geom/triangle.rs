@@ -256,6 +256,14 @@ impl WatertightRay {
         )
     }
 
+    /// The scale of z, `1 / d[kz]`: all the finish of the test
+    /// ([`finish_watertight`]) needs of the ray.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn sz(&self) -> f32 {
+        self.sz
+    }
+
     /// `p - origin`, permuted.
     #[inline(always)]
     fn local(&self, p: Vec3) -> Vec3 {
@@ -317,20 +325,21 @@ pub fn intersect_watertight_prepared(
     let e0 = edge(p1.x, p2.y, p1.y, p2.x);
     let e1 = edge(p2.x, p0.y, p2.y, p0.x);
     let e2 = edge(p0.x, p1.y, p0.y, p1.x);
-    finish_watertight([p0, p1, p2], [e0, e1, e2], w, t_min, t_max)
+    finish_watertight([p0, p1, p2], [e0, e1, e2], w.sz, t_min, t_max)
 }
 
 /// The rest of the watertight test, from the corners in the ray's frame (translated to
 /// its origin, permuted, x and y sheared, z not yet scaled) and the three edge functions
 /// as [`edge`] rounds them: what [`intersect_watertight_prepared`] computes first, and
 /// what a pack test of four triangles ([`crate::accel`]'s `tri_pack`) has already
-/// computed, lane by lane with the same operations, for the lanes it keeps.
+/// computed, lane by lane with the same operations, for the lanes it keeps. Of the ray's
+/// preparation only the scale of z is left to use (`sz`, [`WatertightRay::sz`]).
 #[inline(always)]
 #[must_use]
 pub(crate) fn finish_watertight(
     p: [Vec3; 3],
     e: [f32; 3],
-    w: &WatertightRay,
+    sz: f32,
     t_min: f32,
     t_max: f32,
 ) -> Option<TriangleHit> {
@@ -354,9 +363,9 @@ pub(crate) fn finish_watertight(
     if (e0d < 0.0 || e1d < 0.0 || e2d < 0.0) && (e0d > 0.0 || e1d > 0.0 || e2d > 0.0) {
         return None;
     }
-    p0.z *= w.sz;
-    p1.z *= w.sz;
-    p2.z *= w.sz;
+    p0.z *= sz;
+    p1.z *= sz;
+    p2.z *= sz;
     // The determinant and the scaled distance in f64: an edge function is a product of two
     // coordinates and `t_scaled` of three, which overflows f32 for triangles beyond about
     // 1e12 from the ray origin (issue 10: meshes vanished from 1e13 on) and underflows for
