@@ -98,14 +98,15 @@ impl SseRay {
         let far_planes = Vec3A::select(self.neg, lo, hi);
         let near = (near_planes - self.origin) * self.inv * (1.0 - 2.0 * gamma(3));
         let far = (far_planes - self.origin) * self.inv * (1.0 + 2.0 * gamma(3));
-        // As `f32::max`/`min` skip a NaN operand: a NaN axis becomes the identity.
-        let near = Vec3A::select(near.cmpeq(near), near, Vec3A::NEG_INFINITY);
-        let far = Vec3A::select(far.cmpeq(far), far, Vec3A::INFINITY);
-        // No NaN is left, so plain comparisons give `max`/`min` (up to the sign of a
-        // zero, which the comparison below does not see).
-        let (n, f) = (near.max_element(), far.min_element());
-        let t0 = if n > t_min { n } else { t_min };
-        let t1 = if f < t_max { f } else { t_max };
+        // As `f32::max`/`min` skip a NaN operand, a NaN axis leaves the interval alone:
+        // `if a > b { a } else { b }` is `b` when `a` is NaN (one `maxss`, whose second
+        // operand wins a NaN), so folding the axes into `t_min` and `t_max` this way
+        // skips them without a repair step. Otherwise it is the larger (the smaller for
+        // `t1`), up to the sign of a zero, which the comparison below does not see.
+        let above = |a: f32, b: f32| if a > b { a } else { b };
+        let below = |a: f32, b: f32| if a < b { a } else { b };
+        let t0 = above(near.z, above(near.y, above(near.x, t_min)));
+        let t1 = below(far.z, below(far.y, below(far.x, t_max)));
         t0 <= t1
     }
 }
