@@ -334,13 +334,6 @@ impl Bvh8 {
         simd8::any_packs(self.avx2, leaves, first, count)
     }
 
-    /// Asks the processor to fetch node `i`'s four cache lines ahead of its test (a hint
-    /// only: nothing is read, and an index past the end fetches nothing useful).
-    #[inline(always)]
-    fn prefetch(&self, i: u32) {
-        simd8::prefetch_node(self.nodes.as_ptr().wrapping_add(i as usize));
-    }
-
     /// The box of the whole tree.
     #[must_use]
     pub(super) fn bounds(&self) -> &Aabb {
@@ -426,11 +419,6 @@ impl Bvh8 {
                         let lane = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
                         debug_assert!(n.count[lane] != EMPTY);
-                        if n.count[lane] == 0 {
-                            // mesh4: a pending inner node's lines are fetched while
-                            // the nearer subtree is walked.
-                            self.prefetch(n.child[lane]);
-                        }
                         let e = Entry {
                             child: n.child[lane],
                             count: n.count[lane],
@@ -512,13 +500,6 @@ impl Bvh8 {
             // nothing but which blocker is found first.
             let inner = mask & n.inner_lanes();
             let mut leaves = mask & !inner;
-            // mesh4: the inner nodes to be pushed are fetched while the leaves are tested.
-            let mut ahead = inner;
-            while ahead != 0 {
-                let lane = ahead.trailing_zeros() as usize;
-                ahead &= ahead - 1;
-                self.prefetch(n.child[lane]);
-            }
             while leaves != 0 {
                 let lane = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;

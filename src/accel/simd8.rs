@@ -580,30 +580,6 @@ pub(super) fn any_packs<L: PackLeaves>(avx2: bool, leaves: &mut L, first: u32, c
     leaves.any::<Sse>(first, count)
 }
 
-/// Asks the processor to fetch the four cache lines of the node at `node` into its caches
-/// (mesh4's prefetch of the walks' pending nodes). A prefetch is a hint: it reads nothing
-/// the program sees and never faults, whatever the address, so any pointer will do; SSE's
-/// `prefetcht0` is in the x86-64 baseline. Elsewhere, nothing.
-#[inline(always)]
-pub(super) fn prefetch_node(node: *const Node8) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p = node.cast::<i8>();
-        // SAFETY: a prefetch neither reads nor writes memory the program can observe and
-        // cannot fault, so no address is unsafe; the offsets are computed with
-        // `wrapping_add`, which is defined for any pointer.
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
-            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
-            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(192));
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = node;
-}
-
 /// Bit `i` set when `count[i]` is 0 (a wide node's inner children, [`super::bvh8`]): one
 /// SSE2 compare of the eight counts and a move of its mask, where the lane-by-lane loop
 /// cost about 24 instructions a node. SSE2 is part of every x86-64 processor, so no run-time
