@@ -229,19 +229,8 @@ impl Accel {
         t_max: f32,
         scratch: &mut Scratch,
     ) -> Option<Intersection> {
-        let mut best: Option<Intersection> = None;
-        let mut t_max = t_max;
-        for (p, object) in &self.planes {
-            if let Some(t) = K::plane(p, ray, t_min, t_max) {
-                t_max = t;
-                best = Some(Intersection {
-                    t,
-                    object: *object,
-                    triangle: 0,
-                    bary: Vec2::ZERO,
-                });
-            }
-        }
+        let mut best = self.intersect_planes::<K>(ray, t_min, t_max);
+        let mut t_max = best.map_or(t_max, |b| b.t);
         let q = RayQuery::new(*ray);
         let Scratch {
             top,
@@ -352,6 +341,44 @@ impl Accel {
         best
     }
 
+    /// The nearest hit of `ray` in `[t_min, t_max]` among the planes alone: what
+    /// [`Self::intersect`] finds for a ray that can reach no bounded object (the camera
+    /// rays [`crate::render::cull`] culls). The planes in order, each hit shortening
+    /// `t_max`: the loop [`Self::intersect`] starts with.
+    #[inline(always)]
+    #[must_use]
+    pub fn intersect_planes<K: Kernel>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+    ) -> Option<Intersection> {
+        let mut best: Option<Intersection> = None;
+        let mut t_max = t_max;
+        for (p, object) in &self.planes {
+            if let Some(t) = K::plane(p, ray, t_min, t_max) {
+                t_max = t;
+                best = Some(Intersection {
+                    t,
+                    object: *object,
+                    triangle: 0,
+                    bary: Vec2::ZERO,
+                });
+            }
+        }
+        best
+    }
+
+    /// Whether a plane blocks `ray` in `[t_min, t_max]`: [`Self::occluded`] for a shadow
+    /// ray that can reach no bounded object ([`crate::render::cull`]), and its first test.
+    #[inline(always)]
+    #[must_use]
+    pub fn occluded_planes<K: Kernel>(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        self.planes
+            .iter()
+            .any(|(p, _)| K::plane(p, ray, t_min, t_max).is_some())
+    }
+
     #[inline]
     #[allow(clippy::too_many_arguments)]
     fn intersect_mesh<K: Kernel>(
@@ -405,11 +432,7 @@ impl Accel {
         t_max: f32,
         scratch: &mut Scratch,
     ) -> bool {
-        if self
-            .planes
-            .iter()
-            .any(|(p, _)| K::plane(p, ray, t_min, t_max).is_some())
-        {
+        if self.occluded_planes::<K>(ray, t_min, t_max) {
             return true;
         }
         let q = RayQuery::new(*ray);

@@ -192,6 +192,14 @@ impl Camera {
         Ray::new(self.position, (target - self.position).normalize())
     }
 
+    /// The film's frame `(corner, across, down)`: a camera ray through `(x, y)` points
+    /// along `corner + across * x + down * y` (for [`super::cull`], which maps boxes onto
+    /// the film).
+    #[must_use]
+    pub fn film_frame(&self) -> (Vec3, Vec3, Vec3) {
+        (self.corner, self.across, self.down)
+    }
+
     /// The unit direction the camera looks along (towards the film centre).
     #[must_use]
     pub fn forward(&self) -> Vec3 {

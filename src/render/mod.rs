@@ -6,6 +6,7 @@
 pub mod acne;
 pub mod adaptive;
 pub(crate) mod camera;
+pub mod cull;
 pub mod effects;
 pub(crate) mod error;
 pub(crate) mod image;

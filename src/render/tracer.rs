@@ -76,6 +76,8 @@ pub struct Tracer<'a, K: Kernel, E: Effects = All> {
     /// The Phong factors of every (shader, point light) pair, made once
     /// ([`crate::shade::PhongLights`]); shaders read them through [`Rays`].
     phong_lights: PhongLights,
+    /// Which camera and shadow rays cannot reach a bounded object ([`super::cull`]).
+    cull: super::cull::Cull,
     kernel: std::marker::PhantomData<(K, E)>,
 }
 
@@ -119,6 +121,12 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             img.pattern,
         );
         let (film_columns, film_rows) = film_tables(&scene.camera, &sampler, img);
+        let eye_inside = if E::SECONDARY {
+            refractive_sphere_around(scene, eye)
+        } else {
+            None
+        };
+        let cull = cull_for::<K>(scene, &sampler, !film_columns.is_empty(), eye_inside);
         Self {
             scene,
             accel,
@@ -128,11 +136,8 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             phong_lights: PhongLights::new(&scene.shaders, &scene.lights),
             adaptive: img.adaptive,
             ray_depth: scene.ray_depth,
-            eye_inside: if E::SECONDARY {
-                refractive_sphere_around(scene, eye)
-            } else {
-                None
-            },
+            eye_inside,
+            cull,
             kernel: std::marker::PhantomData,
         }
     }
@@ -140,11 +145,14 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
     /// The mean colour of pixel `(px, py)` over its samples (not yet quantised).
     #[inline]
     pub fn pixel(&self, px: u32, py: u32, counts: &mut RayCounts, scratch: &mut Scratch) -> Vec3 {
+        // Whether this pixel's camera rays may reach a bounded object: if not, they test
+        // the planes alone ([`super::cull`]; the same hits, so the same colour).
+        let bounded = self.cull.camera.reaches(px, py);
         if let Some(a) = &self.adaptive {
             let samples = self.scene.image.samples;
             return super::adaptive::pixel(&self.sampler, samples, a, px, py, |x, y| {
                 let ray = self.scene.camera.ray(x, y);
-                self.trace(&ray, counts, scratch).to_vec()
+                self.trace_camera(&ray, bounded, counts, scratch).to_vec()
             });
         }
         // The samples in the order of `Sampler::points` (rows outer), as plain loops: the
@@ -156,7 +164,7 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             // One fixed sample per pixel, its film offset's parts from the tables; the
             // loop's sum and mean, `(0 + c) / 1`, so the bits are the loop's.
             let ray = self.scene.camera.ray_through(column, row);
-            return (Vec3::ZERO + self.trace(&ray, counts, scratch).to_vec()) / 1.0;
+            return (Vec3::ZERO + self.trace_camera(&ray, bounded, counts, scratch).to_vec()) / 1.0;
         }
         let n = self.sampler.per_axis();
         let mut sum = Vec3::ZERO;
@@ -164,7 +172,7 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             for i in 0..n {
                 let (x, y) = self.sampler.point(px, py, i, j);
                 let ray = self.scene.camera.ray(x, y);
-                sum += self.trace(&ray, counts, scratch).to_vec();
+                sum += self.trace_camera(&ray, bounded, counts, scratch).to_vec();
             }
         }
         sum / self.sampler.per_pixel() as f32
@@ -173,12 +181,33 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
     /// The colour seen along a camera ray.
     #[inline]
     pub fn trace(&self, ray: &Ray, counts: &mut RayCounts, scratch: &mut Scratch) -> Color {
+        self.trace_camera(ray, true, counts, scratch)
+    }
+
+    /// [`Self::trace`] of a camera ray that, unless `bounded`, cannot reach a bounded
+    /// object (its pixel is culled, [`super::cull`]): it tests the planes alone. (Camera
+    /// rays are culled only when the eye is inside no refractive sphere.)
+    #[inline(always)]
+    fn trace_camera(
+        &self,
+        ray: &Ray,
+        bounded: bool,
+        counts: &mut RayCounts,
+        scratch: &mut Scratch,
+    ) -> Color {
         counts.primary += 1;
         let camera = RayState {
             generation: 0,
             inside: self.eye_inside,
         };
-        let Some(isect) = self.nearest(ray, T_MIN_PRIMARY, camera.inside, scratch) else {
+        let isect = if bounded {
+            self.nearest(ray, T_MIN_PRIMARY, camera.inside, scratch)
+        } else {
+            debug_assert!(camera.inside.is_none());
+            self.accel
+                .intersect_planes::<PlannedKernel<K, E>>(ray, T_MIN_PRIMARY, f32::INFINITY)
+        };
+        let Some(isect) = isect else {
             return self.scene.background;
         };
         counts.primary_hits += 1;
@@ -282,6 +311,49 @@ fn film_tables(
     (columns, rows)
 }
 
+/// The culls of a render of `scene` ([`super::cull`]): each column's and row's range of
+/// normalised film coordinates its camera rays use (the sample itself with one fixed
+/// sample per pixel, `fixed`; else the pixel widened by two pixels on each side, which
+/// holds every sampling pattern's and adaptive sampling's points); no camera culling with
+/// the eye inside a refractive sphere.
+fn cull_for<K: Kernel>(
+    scene: &Scene,
+    sampler: &Sampler,
+    fixed: bool,
+    eye_inside: Option<u32>,
+) -> super::cull::Cull {
+    let (w, h) = (scene.image.width, scene.image.height);
+    let footprint = |p: u32, n: u32| {
+        let n = f64::from(n);
+        ((f64::from(p) - 2.0) / n, (f64::from(p) + 3.0) / n)
+    };
+    let (columns, rows): (Vec<_>, Vec<_>) = if fixed {
+        (
+            (0..w)
+                .map(|px| f64::from(sampler.fixed_point(px, 0, 0, 0).0))
+                .map(|x| (x, x))
+                .collect(),
+            (0..h)
+                .map(|py| f64::from(sampler.fixed_point(0, py, 0, 0).1))
+                .map(|y| (y, y))
+                .collect(),
+        )
+    } else {
+        (
+            (0..w).map(|px| footprint(px, w)).collect(),
+            (0..h).map(|py| footprint(py, h)).collect(),
+        )
+    };
+    super::cull::Cull::new::<K>(
+        &scene.objects,
+        &scene.lights,
+        &scene.camera,
+        &columns,
+        &rows,
+        eye_inside.is_none(),
+    )
+}
+
 /// The first refractive sphere that holds `p` strictly inside.
 fn refractive_sphere_around(scene: &Scene, p: Vec3) -> Option<u32> {
     scene
@@ -360,13 +432,26 @@ impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
         }
         let ray = Ray::new(origin, to_light / distance);
         let objects = &self.tracer.scene.objects;
-        let blocked = self.tracer.accel.occluded::<PlannedKernel<K, E>>(
-            objects,
-            &ray,
-            t_min,
-            distance,
-            self.scratch,
-        );
+        // A shadow ray outside the light's cone around the bounded objects cannot reach
+        // one ([`super::cull`]): the planes alone give the same answer.
+        let blocked = if self
+            .tracer
+            .cull
+            .shadow
+            .reaches(light_position, to_light, distance)
+        {
+            self.tracer.accel.occluded::<PlannedKernel<K, E>>(
+                objects,
+                &ray,
+                t_min,
+                distance,
+                self.scratch,
+            )
+        } else {
+            self.tracer
+                .accel
+                .occluded_planes::<PlannedKernel<K, E>>(&ray, t_min, distance)
+        };
         if blocked {
             self.counts.shadow_blocked += 1;
         }
@@ -492,6 +577,90 @@ mod tests {
                 tracer.film_columns.is_empty() && tracer.film_rows.is_empty(),
                 "{image}"
             );
+        }
+    }
+
+    /// A bunny, spheres and a triangle on a checkered plane under two point lights and a
+    /// sphere light, seen from `eye`, `image` the scene's image settings.
+    fn culled_scene(eye: &str, image: &str) -> (Scene, Accel) {
+        let text = format!(
+            r#"Scene(
+    camera: (position: {eye}, look_at: (0, 1, 0), up: (0, 1, 0), distance: 1, width: 1, height: 0.75),
+    image: {image},
+    background: (0.1, 0.2, 0.3),
+    lights: [
+        Point(position: (4, 6, -3), color: (0.7, 0.7, 0.7)),
+        Point(position: (-5, 3, -2), color: (0.3, 0.3, 0.5)),
+        Sphere(center: (-4, 7, -3), radius: 0.8, color: (0.4, 0.4, 0.4), samples: 2),
+    ],
+    shaders: {{
+        "a": Phong(inner: SingleColor((0.8, 0.2, 0.1)), ambient: (0.1, 0.1, 0.1), diffuse: 0.7, specular: 0.3, shininess: 20),
+        "b": Checkerboard(even: Phong(inner: SingleColor((0.9, 0.9, 0.9)), ambient: (0.1, 0.1, 0.1), diffuse: 0.8, specular: 0, shininess: 1), odd: SingleColor((0.2, 0.2, 0.2)), scale: 0.5),
+    }},
+    objects: [
+        Plane(normal: (0, 1, 0), point: (0, 0, 0), shader: "b"),
+        Plane(normal: (1, 0, 0.2), point: (-7, 0, 0), shader: "b"),
+        Mesh(file: "models/bunny.obj", scale: 8, offset: (-0.8, -0.3, 0), shader: "a"),
+        Sphere(center: (1.2, 0.6, 0.3), radius: 0.6, shader: "a"),
+        Triangle(a: (0.5, 0.1, 1), b: (2, 0.1, 1.2), c: (1.2, 1.8, 1.1), shader: "a"),
+    ],
+)"#
+        );
+        let source = SourceText::new("test.ron", &text);
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut scene = match crate::scene::load_str_in(source, root, RenderingSpace::Camera) {
+            Ok(l) => l.scene,
+            Err(e) => panic!("does not load: {e:?}"),
+        };
+        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
+        (scene, accel)
+    }
+
+    /// The culls change no bit of any pixel and no ray count, with one fixed sample per
+    /// pixel (the film tables), several samples, jitter and adaptive sampling, from near
+    /// and far: each pixel as a tracer that culls nothing renders it. The culls are not
+    /// idle: some pixels and both point lights' shadow rays are culled.
+    #[test]
+    fn culling_changes_no_pixel() {
+        for (eye, image) in [
+            (
+                "(0.3, 2, -6)",
+                "(width: 40, height: 30, samples: 1, pattern: Centered)",
+            ),
+            ("(0.3, 2, -6)", "(width: 33, height: 21, samples: 2)"),
+            (
+                "(-2, 5, -14)",
+                "(width: 31, height: 23, samples: 2, pattern: Jittered)",
+            ),
+            (
+                "(2, 1.5, -9)",
+                "(width: 30, height: 20, samples: 1, pattern: Jittered, adaptive: Some((threshold: 0.05, depth: 2)))",
+            ),
+        ] {
+            let (scene, accel) = culled_scene(eye, image);
+            let culled = Tracer::<Robust>::new(&scene, &accel);
+            assert!(culled.cull.camera.culls(), "{image}");
+            assert_eq!(culled.cull.shadow.cones(), 2, "{image}");
+            let mut full = Tracer::<Robust>::new(&scene, &accel);
+            full.cull = super::super::cull::Cull::default();
+            let mut scratch = Scratch::default();
+            let (w, h) = (scene.image.width, scene.image.height);
+            let mut skipped = 0;
+            for py in 0..h {
+                for px in 0..w {
+                    skipped += usize::from(!culled.cull.camera.reaches(px, py));
+                    let (mut a, mut b) = (RayCounts::default(), RayCounts::default());
+                    let got = culled.pixel(px, py, &mut a, &mut scratch);
+                    let want = full.pixel(px, py, &mut b, &mut scratch);
+                    assert_eq!(
+                        got.to_array().map(f32::to_bits),
+                        want.to_array().map(f32::to_bits),
+                        "{image} ({px}, {py})"
+                    );
+                    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+                }
+            }
+            assert!(skipped > 0, "{image}");
         }
     }
 }
