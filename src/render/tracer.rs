@@ -580,7 +580,7 @@ mod tests {
         }
     }
 
-    /// A bunny, spheres and a triangle on a checkered plane under two point lights and a
+    /// A bunny, two placed copies (instances), spheres and a triangle on a checkered plane under two point lights and a
     /// sphere light, seen from `eye`, `image` the scene's image settings.
     fn culled_scene(eye: &str, image: &str) -> (Scene, Accel) {
         let text = format!(
@@ -603,6 +603,10 @@ mod tests {
         Mesh(file: "models/bunny.obj", scale: 8, offset: (-0.8, -0.3, 0), shader: "a"),
         Sphere(center: (1.2, 0.6, 0.3), radius: 0.6, shader: "a"),
         Triangle(a: (0.5, 0.1, 1), b: (2, 0.1, 1.2), c: (1.2, 1.8, 1.1), shader: "a"),
+        Mesh(file: "models/bunny.obj", scale: 6, offset: (0, 0, 0), shader: "a",
+             transform: [Scale((1.5, 1, 0.7)), Rotate(axis: (0, 1, 0), degrees: 40), Translate((2.5, 0, 2))]),
+        Mesh(file: "models/bunny.obj", scale: 6, offset: (0, 0, 0), shader: "a",
+             transform: [Rotate(axis: (1, 0, 0), degrees: 10), Translate((-2.5, 0, 1.5))]),
     ],
 )"#
         );
@@ -638,6 +642,12 @@ mod tests {
             ),
         ] {
             let (scene, accel) = culled_scene(eye, image);
+            assert!(
+                scene
+                    .objects
+                    .iter()
+                    .any(|o| matches!(o.shape, Shape::Instance(_)))
+            );
             let culled = Tracer::<Robust>::new(&scene, &accel);
             assert!(culled.cull.camera.culls(), "{image}");
             assert_eq!(culled.cull.shadow.cones(), 2, "{image}");
