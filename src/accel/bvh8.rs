@@ -300,7 +300,11 @@ impl Bvh8 {
         simd8::intersect_packs::<K, L>(self, self.avx2, q, stack, root, t_min, t_max, leaves)
     }
 
-    /// The any-hit walk of [`Self::any_hit`] over packed leaves (`leaves.any`).
+    /// The any-hit walk of [`Self::any_hit`] over packed leaves, for the ray of `q`, with
+    /// the leaf tests `leaves` makes (`.any` at each leaf). The ray's eight-wide form and
+    /// the leaf tests are made inside the walk's body (for AVX2, the body compiled for
+    /// it), from the query: made by the caller, they went through memory (stored there,
+    /// loaded back at the walk's start), about a hundred instructions a shadow ray.
     #[inline]
     pub(super) fn any_hit_packs<K: Kernel, L: PackLeaves>(
         &self,
@@ -308,7 +312,7 @@ impl Bvh8 {
         stack: &mut Stack,
         t_min: f32,
         t_max: f32,
-        leaves: &mut L,
+        leaves: impl FnOnce() -> L,
     ) -> bool {
         let (root, root_count) = self.root;
         if root_count == EMPTY {
@@ -316,10 +320,9 @@ impl Bvh8 {
         }
         if root_count > 0 {
             return K::aabb(&self.bounds, q, t_min, t_max)
-                && leaves.any::<Sse>(root, u32::from(root_count));
+                && leaves().any::<Sse>(root, u32::from(root_count));
         }
-        let q8 = Query8::new::<K>(q);
-        simd8::any_hit_packs(self, self.avx2, &q8, stack, root, t_min, t_max, leaves)
+        simd8::any_hit_packs::<K, L>(self, self.avx2, q, stack, root, t_min, t_max, leaves)
     }
 
     /// `leaves.any` on one leaf of this tree (`first`, `count`), with the pack test of the
@@ -510,13 +513,25 @@ impl Bvh8 {
                     return true;
                 }
             }
-            // Only the node index is written: this walk reads nothing else of an entry.
-            let mut inner = inner;
-            while inner != 0 {
-                let lane = inner.trailing_zeros() as usize;
-                inner &= inner - 1;
-                entries[top].child = n.child[lane];
-                top += 1;
+            if inner != 0 {
+                // The highest inner lane is the one the stack would give back next (it
+                // would be pushed last), so the walk goes on with it directly: through
+                // the stack, a store and a load lay on the path from one node's test to
+                // the next's, and a shadow ray near its origin mostly enters one inner
+                // child a node. The others are pushed in lane order, as before: the
+                // same nodes in the same order.
+                let last = 31 - inner.leading_zeros();
+                // Only the node index is written: this walk reads nothing else of an
+                // entry.
+                let mut rest = inner & !(1 << last);
+                while rest != 0 {
+                    let lane = rest.trailing_zeros() as usize;
+                    rest &= rest - 1;
+                    entries[top].child = n.child[lane];
+                    top += 1;
+                }
+                node = n.child[last as usize] as usize;
+                continue;
             }
             if top == 0 {
                 return false;

@@ -179,22 +179,26 @@ impl MeshBvh {
         t_max: f32,
     ) -> bool {
         if K::NUMERICS.watertight_triangles {
-            // Prepared before the walk, from the query, as for nearest hits: a shadow ray
+            // The ray's watertight and pack forms are made with the walk's eight-wide form,
+            // inside the walk's body, from the query (`Bvh8::any_hit_packs`): a shadow ray
             // that reaches the mesh's tree almost always reaches a leaf (on the bench
             // bunny 196k of 234k), and the walk then holds the pack form in its registers
             // instead of checking for it and reloading it at every leaf.
-            let w = WatertightRay::from_query(q);
-            let mut leaves = Leaves {
-                packs: &self.packs.packs,
-                ray: PackRay::new(&w),
-                w: &w,
-                t_min,
-                t_max,
-                frame: PackFrame::default(),
+            let packs = &self.packs.packs;
+            let leaves = || {
+                let w = WatertightRay::from_query(q);
+                Leaves {
+                    packs,
+                    ray: PackRay::new(&w),
+                    sz: w.sz(),
+                    t_min,
+                    t_max,
+                    frame: PackFrame::default(),
+                }
             };
             if K::NUMERICS.safe_boxes
                 && stack.blocker != NO_BLOCKER
-                && self.remembered_blocks::<K>(&mut leaves, q, stack.blocker, t_min, t_max)
+                && self.remembered_blocks::<K>(&mut leaves(), q, stack.blocker, t_min, t_max)
             {
                 return true;
             }
@@ -202,7 +206,7 @@ impl MeshBvh {
             // A blocker found by the walk is remembered in the stack (`Stack::blocker`).
             return self
                 .tree
-                .any_hit_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
+                .any_hit_packs::<K, _>(q, stack, t_min, t_max, leaves);
         }
         let firsts = &self.packs.first;
         self.tree
@@ -216,9 +220,10 @@ impl MeshBvh {
 /// The leaf tests of one ray's any-hit walk over the packs (watertight kernels).
 struct Leaves<'a> {
     packs: &'a [TriPack],
-    /// The ray's watertight preparation and its pack form.
-    w: &'a WatertightRay,
+    /// The ray's pack form, and the scale of z of its watertight preparation (all the
+    /// finish needs of it, as for [`Nearest`]).
     ray: PackRay,
+    sz: f32,
     t_min: f32,
     /// The walk's `t_max` (the distance to the light).
     t_max: f32,
@@ -290,7 +295,7 @@ impl PackLeaves for Leaves<'_> {
                 lanes &= lanes - 1;
                 if self
                     .frame
-                    .finish(lane, self.w, self.t_min, self.t_max)
+                    .finish_scaled(lane, self.sz, self.t_min, self.t_max)
                     .is_some()
                 {
                     return true;

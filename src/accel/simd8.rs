@@ -493,18 +493,22 @@ fn intersect_packs_avx2<K: Kernel, L: NearestPacks>(
     })
 }
 
+/// As [`intersect_packs_avx2`], the ray's eight-wide form and the leaf tests are made
+/// here, inside the body compiled for AVX2, from the query.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn any_hit_packs_avx2<L: PackLeaves>(
+fn any_hit_packs_avx2<K: Kernel, L: PackLeaves>(
     bvh: &Bvh8,
-    q8: &Query8,
+    q: &RayQuery,
     stack: &mut Stack,
     root: u32,
     t_min: f32,
     t_max: f32,
-    leaves: &mut L,
+    leaves: impl FnOnce() -> L,
 ) -> bool {
-    bvh.walk_any::<Avx2, true>(q8, stack, root, t_min, t_max, |first, count| {
+    let q8 = Query8::new::<K>(q);
+    let mut leaves = leaves();
+    bvh.walk_any::<Avx2, true>(&q8, stack, root, t_min, t_max, |first, count| {
         leaves.any::<Avx2>(first, count)
     })
 }
@@ -536,26 +540,30 @@ pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
     })
 }
 
-/// The any-hit walk of `bvh` over packed leaves, as [`intersect_packs`].
+/// The any-hit walk of `bvh` over packed leaves from inner node `root`, for the ray of
+/// `q` with the box tests of kernel `K` and the leaf tests `leaves` makes, as
+/// [`intersect_packs`].
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn any_hit_packs<L: PackLeaves>(
+pub(super) fn any_hit_packs<K: Kernel, L: PackLeaves>(
     bvh: &Bvh8,
     avx2: bool,
-    q8: &Query8,
+    q: &RayQuery,
     stack: &mut Stack,
     root: u32,
     t_min: f32,
     t_max: f32,
-    leaves: &mut L,
+    leaves: impl FnOnce() -> L,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     if avx2 {
         // SAFETY: as in `intersect`.
-        return unsafe { any_hit_packs_avx2(bvh, q8, stack, root, t_min, t_max, leaves) };
+        return unsafe { any_hit_packs_avx2::<K, L>(bvh, q, stack, root, t_min, t_max, leaves) };
     }
     let _ = avx2;
-    bvh.walk_any::<Sse, true>(q8, stack, root, t_min, t_max, |first, count| {
+    let q8 = Query8::new::<K>(q);
+    let mut leaves = leaves();
+    bvh.walk_any::<Sse, true>(&q8, stack, root, t_min, t_max, |first, count| {
         leaves.any::<Sse>(first, count)
     })
 }
