@@ -186,11 +186,11 @@ impl MeshBvh {
             // instead of checking for it and reloading it at every leaf.
             let packs = &self.packs.packs;
             let leaves = || {
-                let w = WatertightRay::from_query(q);
+                let (ray, sz) = PackRay::from_query(q);
                 Leaves {
                     packs,
-                    ray: PackRay::new(&w),
-                    sz: w.sz(),
+                    ray,
+                    sz,
                     t_min,
                     t_max,
                     frame: PackFrame::default(),

@@ -145,6 +145,32 @@ impl PackRay {
         }
     }
 
+    /// [`Self::new`] of [`WatertightRay::from_query`]`(q)`, and that preparation's scale
+    /// of z, made without the preparation (the shadow rays' any-hit walk,
+    /// [`super::mesh_tree`]): its axis table and the origin's permutation were indexed
+    /// through memory, about 40 instructions a ray on the path to its first node test;
+    /// here one branch on the axis chosen, which shadow rays towards one light nearly
+    /// always take the same way. The same values, bit for bit (tested below).
+    #[inline(always)]
+    #[must_use]
+    pub fn from_query(q: &crate::geom::RayQuery) -> (Self, f32) {
+        let (d, o, inv) = (q.ray.dir, q.ray.origin, q.inv_dir);
+        // `WatertightRay::from_query`'s choice of z, and its table's x and y.
+        let kz = d.abs().max_position().min(2);
+        let (k, o, dx, dy, sz) = match kz {
+            0 => ([1, 2, 0], [o.y, o.z, o.x], d.y, d.z, inv.x),
+            1 => ([2, 0, 1], [o.z, o.x, o.y], d.z, d.x, inv.y),
+            _ => ([0, 1, 2], [o.x, o.y, o.z], d.x, d.y, inv.z),
+        };
+        let ray = Self {
+            k,
+            o,
+            sx: -dx * sz,
+            sy: -dy * sz,
+        };
+        (ray, sz)
+    }
+
     /// The row of corner `c`'s coordinate that becomes its `j`-th: below 9 for `c`
     /// below 3.
     #[inline(always)]
@@ -274,6 +300,44 @@ pub fn candidates_framed(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
 mod tests {
     use super::*;
     use crate::geom::Ray;
+
+    /// `PackRay::from_query` gives what the watertight preparation and `PackRay::new`
+    /// give, bit for bit: directions along and between the axes (ties of the largest
+    /// component, zeros of both signs), random ones, infinite and NaN components.
+    #[test]
+    fn pack_ray_from_query_is_the_preparation_s() {
+        let mut rng = crate::rng::Rng::seeded(0x2545_f491_4f6c_dd1d);
+        let mut dirs = vec![
+            Vec3::X,
+            -Vec3::Y,
+            Vec3::Z,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 1.0, 1.0),
+            Vec3::new(0.0, -1.0, -1.0),
+            Vec3::new(-0.0, 0.0, -1.0),
+            Vec3::new(1.0, -0.0, 1.0),
+            Vec3::new(f32::INFINITY, 1.0, 0.0),
+            Vec3::new(f32::NAN, 1.0, 2.0),
+            Vec3::new(1.0, f32::NAN, f32::NAN),
+        ];
+        for _ in 0..2000 {
+            dirs.push(point(&mut rng, 2.0));
+        }
+        for (i, d) in dirs.into_iter().enumerate() {
+            let o = point(&mut rng, 1e3 * (i % 7) as f32);
+            let q = crate::geom::RayQuery::new(Ray { origin: o, dir: d });
+            let w = WatertightRay::from_query(&q);
+            let want = PackRay::new(&w);
+            let (got, sz) = PackRay::from_query(&q);
+            assert_eq!(got.k, want.k, "{d}");
+            assert_eq!(got.o.map(f32::to_bits), want.o.map(f32::to_bits), "{d}");
+            assert_eq!(
+                [got.sx, got.sy, sz].map(f32::to_bits),
+                [want.sx, want.sy, w.sz()].map(f32::to_bits),
+                "{d}"
+            );
+        }
+    }
     use crate::geom::triangle::intersect_watertight_prepared;
     use crate::rng::Rng;
 
