@@ -250,8 +250,8 @@ impl PackFrame {
     /// The scalar test's finish of lane `lane` (which the pack test kept) within
     /// `[t_min, t_max]`: the hit [`crate::geom::triangle::intersect_watertight_prepared`]
     /// finds for that triangle, bit for bit ([`Self::finish_scaled`] with the ray's
-    /// scale of z, all it needs of `w`). For tests: the walks call `finish_scaled`.
-    #[cfg(test)]
+    /// scale of z, all it needs of `w`). The walks call `finish_scaled`; the tests this.
+    #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]
     #[must_use]
     pub fn finish(
