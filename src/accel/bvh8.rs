@@ -15,6 +15,7 @@
 
 use super::bvh::{Bvh, DEPTH_BOUND};
 use super::simd8::{self, BoxTest, NearestPacks, PackLeaves, Query8, Sse};
+use super::tri_pack::PackFrame;
 use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
 use rayon::prelude::*;
@@ -92,7 +93,7 @@ pub const STACK_SIZE: usize = 7 * DEPTH_BOUND + 8;
 
 /// A pending child on the traversal stack.
 #[derive(Debug, Clone, Copy, Default)]
-struct Entry {
+pub(super) struct Entry {
     child: u32,
     count: u16,
     t: f32,
@@ -101,7 +102,12 @@ struct Entry {
 /// A traversal stack, reused from ray to ray so that no ray pays for initialising one.
 #[derive(Debug, Clone)]
 pub struct Stack {
-    entries: Box<[Entry; STACK_SIZE]>,
+    pub(super) entries: Box<[Entry; STACK_SIZE]>,
+    /// The last pack a nearest-hit walk over packs tested, in its ray's frame
+    /// ([`super::mesh_tree`]): kept here, with the thread's stack, so that a ray need not
+    /// make (zero) one of its own. A walk reads back only lanes its own pack test just
+    /// wrote, so what an earlier ray left in it is never read.
+    pub(super) frame: PackFrame,
     /// The leaf child that stopped the last any-hit walk that found a blocker, as
     /// `node * 8 + lane` (what a shadow cache may try first, [`super::mesh_tree`]), or
     /// [`NO_BLOCKER`]. Only the any-hit walk writes it.
@@ -115,6 +121,7 @@ impl Default for Stack {
     fn default() -> Self {
         Self {
             entries: Box::new([Entry::default(); STACK_SIZE]),
+            frame: PackFrame::default(),
             blocker: NO_BLOCKER,
         }
     }
@@ -275,29 +282,47 @@ impl Bvh8 {
     }
 
     /// The nearest-first walk of [`Self::intersect`] over packed leaves: `leaves.nearest`
-    /// at each leaf, with the pack test of the instruction set the walk runs in.
-    #[inline]
+    /// at each leaf, with the pack test of the instruction set the walk runs in; returns
+    /// what they found ([`NearestPacks::found`]). The leaf tests are made by
+    /// `make` inside the walk's own body (for AVX2 the body compiled for it), so that the
+    /// ray's pack form is made in the registers the walk uses, not in memory for the walk
+    /// to load.
+    #[inline(always)]
     pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
         &self,
         q: &RayQuery,
         stack: &mut Stack,
         t_min: f32,
-        mut t_max: f32,
-        leaves: &mut L,
-    ) -> f32 {
+        t_max: f32,
+        make: impl FnOnce() -> L,
+    ) -> L::Found {
         let (root, root_count) = self.root;
+        if root_count > 0 && root_count != EMPTY {
+            return self.root_leaf_packs::<K, L>(q, stack, t_min, t_max, make);
+        }
         if root_count == EMPTY {
-            return t_max;
+            return make().found();
         }
-        if root_count > 0 {
-            if K::aabb(&self.bounds, q, t_min, t_max)
-                && let Some(t) = leaves.nearest::<Sse>(root, u32::from(root_count), t_max)
-            {
-                t_max = t;
-            }
-            return t_max;
+        simd8::intersect_packs::<K, L>(self, self.avx2, q, stack, root, t_min, t_max, make)
+    }
+
+    /// [`Self::intersect_packs`] for a tree that is one leaf, the root (a mesh of a few
+    /// triangles): its box, then its packs. Out of line: few meshes are one leaf.
+    #[inline(never)]
+    fn root_leaf_packs<K: Kernel, L: NearestPacks>(
+        &self,
+        q: &RayQuery,
+        stack: &mut Stack,
+        t_min: f32,
+        t_max: f32,
+        make: impl FnOnce() -> L,
+    ) -> L::Found {
+        let (root, root_count) = self.root;
+        let mut leaves = make();
+        if K::aabb(&self.bounds, q, t_min, t_max) {
+            leaves.nearest::<Sse>(&mut stack.frame, root, u32::from(root_count), t_max);
         }
-        simd8::intersect_packs::<K, L>(self, self.avx2, q, stack, root, t_min, t_max, leaves)
+        leaves.found()
     }
 
     /// The any-hit walk of [`Self::any_hit`] over packed leaves (`leaves.any`).
@@ -391,10 +416,25 @@ impl Bvh8 {
         stack: &mut Stack,
         root: u32,
         t_min: f32,
+        t_max: f32,
+        leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
+    ) -> f32 {
+        self.walk_entries::<T>(q8, &mut stack.entries, root, t_min, t_max, leaf)
+    }
+
+    /// [`Self::walk`] on the stack's entries alone, so that the leaf test may borrow the
+    /// rest of the stack (the pack frame of a walk over packs).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn walk_entries<T: BoxTest>(
+        &self,
+        q8: &Query8,
+        entries: &mut [Entry; STACK_SIZE],
+        root: u32,
+        t_min: f32,
         mut t_max: f32,
         mut leaf: impl FnMut(u32, u32, f32) -> Option<f32>,
     ) -> f32 {
-        let entries = &mut stack.entries;
         let mut top = 0usize;
         // The child being visited: an inner node (`count` 0) or a leaf. One place tests
         // leaves, so that the leaf test is compiled into the walk (two call sites made
@@ -487,7 +527,9 @@ impl Bvh8 {
         t_max: f32,
         mut leaf: impl FnMut(u32, u32) -> bool,
     ) -> bool {
-        let Stack { entries, blocker } = stack;
+        let Stack {
+            entries, blocker, ..
+        } = stack;
         let mut top = 0usize;
         let mut node = root as usize;
         loop {

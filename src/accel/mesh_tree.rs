@@ -101,26 +101,27 @@ impl MeshBvh {
         t_max: f32,
     ) -> Option<(u32, TriangleHit)> {
         if K::NUMERICS.watertight_triangles {
-            // The ray's watertight and pack forms made before the walk: a walk that
-            // reaches the mesh's tree almost always reaches a leaf, and made here they
-            // are in the walk's registers from the start, not checked and reloaded at
-            // every leaf. Made from the query, in registers, not through the lazy
-            // preparation (a store, a reload and a copy of the ray the watertight test
-            // does not use); another mesh the ray enters makes them again, for less
-            // than those cost.
-            let w = WatertightRay::from_query(q);
-            let mut leaves = Nearest {
-                packs: &self.packs.packs,
-                firsts: &self.packs.first,
-                ray: PackRay::new(&w),
-                sz: w.sz(),
-                t_min,
-                best: None,
-                frame: PackFrame::default(),
-            };
-            self.tree
-                .intersect_packs::<K, _>(q, stack, t_min, t_max, &mut leaves);
-            return leaves.best;
+            // The ray's pack form made at the walk's start, in the walk's own body
+            // ([`Bvh8::intersect_packs`]): a walk that reaches the mesh's tree almost
+            // always reaches a leaf, and made there it is in the walk's registers from the
+            // start, not checked and reloaded at every leaf. Made from the query
+            // ([`PackRay::from_query`]), not through the lazy preparation (a store, a
+            // reload and a copy of the ray the watertight test does not use); another
+            // mesh the ray enters makes it again, for less than those cost.
+            let (packs, firsts) = (&self.packs.packs[..], &self.packs.first[..]);
+            return self
+                .tree
+                .intersect_packs::<K, _>(q, stack, t_min, t_max, move || {
+                    let (ray, sz) = PackRay::from_query(q);
+                    Nearest {
+                        packs,
+                        firsts,
+                        ray,
+                        sz,
+                        t_min,
+                        best: None,
+                    }
+                });
         }
         let mut found = None;
         let firsts = &self.packs.first;
@@ -238,31 +239,39 @@ struct Nearest<'a> {
     t_min: f32,
     /// The nearest hit so far: triangle index and hit.
     best: Option<(u32, TriangleHit)>,
-    /// The last pack with kept lanes, in the ray's frame.
-    frame: PackFrame,
 }
 
 impl NearestPacks for Nearest<'_> {
+    type Found = Option<(u32, TriangleHit)>;
+
+    #[inline(always)]
+    fn found(&self) -> Self::Found {
+        self.best
+    }
+
     /// The leaf's triangles in mesh order with the running `t_max`, as the scalar loop
     /// tests them: the pack test drops the lanes the scalar test's first step rejects,
     /// and each kept lane is finished by the scalar test's own finish from the values
     /// the pack test computed for it (the same operations, so the same bits).
     #[inline(always)]
-    fn nearest<T: PackTest>(&mut self, first: u32, count: u32, mut t_max: f32) -> Option<f32> {
+    fn nearest<T: PackTest>(
+        &mut self,
+        frame: &mut PackFrame,
+        first: u32,
+        count: u32,
+        mut t_max: f32,
+    ) -> Option<f32> {
         let mut hit = None;
         // `first` is the leaf's first pack.
         for j in 0..count.div_ceil(4) {
             let k = first + j;
             let p = &self.packs[k as usize];
-            let mut lanes = T::candidates_framed(p, &self.ray, &mut self.frame)
-                & tri_pack::pack_lanes(count, j);
+            let mut lanes =
+                T::candidates_framed(p, &self.ray, frame) & tri_pack::pack_lanes(count, j);
             while lanes != 0 {
                 let lane = lanes.trailing_zeros();
                 lanes &= lanes - 1;
-                if let Some(h) = self
-                    .frame
-                    .finish_scaled(lane as usize, self.sz, self.t_min, t_max)
-                {
+                if let Some(h) = frame.finish_scaled(lane as usize, self.sz, self.t_min, t_max) {
                     t_max = h.t;
                     hit = Some(h.t);
                     self.best = Some((self.firsts[k as usize] + lane, h));

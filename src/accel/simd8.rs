@@ -46,6 +46,10 @@ pub struct Query8 {
     /// per ray picks the same planes a per-lane blend on the sign would.
     near: [usize; 3],
     far: [usize; 3],
+    /// The same rows as byte offsets in [`Node8::bounds`] (32 bytes a row), for the AVX2
+    /// loads: offsets the walk keeps, where it recomputed them from the rows at every node.
+    near_bytes: [usize; 3],
+    far_bytes: [usize; 3],
     /// Replace NaN slab distances (a ray inside a slab plane, `0 * inf`): safe boxes and a
     /// direction component with an infinite reciprocal.
     fix_nan: bool,
@@ -65,15 +69,26 @@ impl Query8 {
         } else {
             (i, i)
         };
-        let row = |axis: usize, neg: bool| if neg { 3 + axis } else { axis };
-        let neg = q.dir_is_neg;
+        // The axes whose direction is negative, from the sign bits of the reciprocal in one
+        // mask: what `q.dir_is_neg` holds (`RayQuery::new` takes it from the same bits).
+        let neg = glam::Vec3A::from(i).is_negative_bitmask() as usize;
+        let near = |axis: usize| axis + 3 * (neg >> axis & 1);
+        let far = |axis: usize| axis + 3 - 3 * (neg >> axis & 1);
+        debug_assert_eq!(
+            [0, 1, 2].map(|a| neg >> a & 1 == 1),
+            q.dir_is_neg,
+            "the signs of {q:?}"
+        );
         Self {
             origin: o.to_array(),
             inv_near: n.to_array(),
             inv_far: f.to_array(),
-            near: [row(0, neg[0]), row(1, neg[1]), row(2, neg[2])],
-            far: [row(0, !neg[0]), row(1, !neg[1]), row(2, !neg[2])],
-            fix_nan: K::NUMERICS.safe_boxes && !i.is_finite(),
+            near: [near(0), near(1), near(2)],
+            far: [far(0), far(1), far(2)],
+            near_bytes: [32 * near(0), 32 * near(1), 32 * near(2)],
+            far_bytes: [32 * far(0), 32 * far(1), 32 * far(2)],
+            // In SSE lanes: one compare and mask for the three components.
+            fix_nan: K::NUMERICS.safe_boxes && !glam::Vec3A::from(i).is_finite(),
         }
     }
 }
@@ -119,8 +134,21 @@ pub(super) trait PackTest {
 /// its first pack, `count` its triangle count): tests it for the nearest hit before
 /// `t_max` and returns its distance. Generic over the pack test, as [`PackLeaves`].
 pub(super) trait NearestPacks {
-    /// Tests the leaf.
-    fn nearest<T: PackTest>(&mut self, first: u32, count: u32, t_max: f32) -> Option<f32>;
+    /// What the walk gives back of the leaf tests at its end (the nearest hit): only
+    /// that, not the leaf tests themselves (whose ray forms, copied back to the caller,
+    /// cost more than their making).
+    type Found;
+    /// The nearest hit found.
+    fn found(&self) -> Self::Found;
+    /// Tests the leaf, with `frame` (the thread's, [`Stack::frame`]) for the packs in
+    /// the ray's frame.
+    fn nearest<T: PackTest>(
+        &mut self,
+        frame: &mut PackFrame,
+        first: u32,
+        count: u32,
+        t_max: f32,
+    ) -> Option<f32>;
 }
 
 /// What a walk over packed leaves does at a leaf: a leaf child's `first` is its first
@@ -198,6 +226,21 @@ impl BoxTest for Avx2 {
     }
 }
 
+/// [`Avx2`]'s box test with the NaN repair compiled in (`FIX_NAN`) or out, for a walk
+/// that chooses once per ray ([`intersect_packs_avx2`]) instead of at every node: the
+/// same operations as [`Avx2::test`] for the query's `fix_nan`, so the same lanes.
+#[cfg(target_arch = "x86_64")]
+struct Avx2Fixed<const FIX_NAN: bool>;
+
+#[cfg(target_arch = "x86_64")]
+impl<const FIX_NAN: bool> BoxTest for Avx2Fixed<FIX_NAN> {
+    #[inline(always)]
+    fn test(n: &Node8, q: &Query8, t_min: f32, t_max: f32) -> ([f32; 8], u32) {
+        debug_assert_eq!(q.fix_nan, FIX_NAN);
+        avx2_test::<FIX_NAN>(n, q, t_min, t_max)
+    }
+}
+
 /// [`Avx2::test`] with the NaN repair of [`avx2_slab`] when `FIX_NAN` (the caller passes
 /// the query's `fix_nan`).
 #[cfg(target_arch = "x86_64")]
@@ -248,14 +291,18 @@ fn avx2_slab<const FIX_NAN: bool>(
         _mm256_set1_ps, _mm256_sub_ps,
     };
     debug_assert!(q.near[axis] < 6 && q.far[axis] < 6);
+    debug_assert!(q.near_bytes[axis] == 32 * q.near[axis]);
+    debug_assert!(q.far_bytes[axis] == 32 * q.far[axis]);
     // SAFETY: as in `avx2_test`, its only caller. The rows `near` and `far` are below 6
-    // (`Query8::new` makes them so, and its fields are private to this module), so each
-    // load reads eight f32 of one row of `bounds`; a row starts at a multiple of 32 bytes
-    // in a node aligned to 64 (asserted above), as the aligned load requires.
+    // (`Query8::new` makes them so, and its fields are private to this module), and
+    // `near_bytes`, `far_bytes` are those rows times 32, the bytes of a row (made with
+    // them), so each load reads eight f32 of one row of `bounds`; a row starts at a
+    // multiple of 32 bytes in a node aligned to 64 (asserted above), as the aligned load
+    // requires.
     unsafe {
-        let rows = n.bounds.as_ptr();
-        let lo = _mm256_load_ps(rows.add(q.near[axis]).cast::<f32>());
-        let hi = _mm256_load_ps(rows.add(q.far[axis]).cast::<f32>());
+        let rows = n.bounds.as_ptr().cast::<u8>();
+        let lo = _mm256_load_ps(rows.add(q.near_bytes[axis]).cast::<f32>());
+        let hi = _mm256_load_ps(rows.add(q.far_bytes[axis]).cast::<f32>());
         let o = _mm256_set1_ps(q.origin[axis]);
         let mut near = _mm256_mul_ps(_mm256_sub_ps(lo, o), _mm256_set1_ps(q.inv_near[axis]));
         let mut far = _mm256_mul_ps(_mm256_sub_ps(hi, o), _mm256_set1_ps(q.inv_far[axis]));
@@ -473,9 +520,9 @@ pub(super) fn any_hit(
     bvh.walk_any::<Sse, false>(q8, stack, root, t_min, t_max, leaf)
 }
 
-/// The ray's eight-wide form is made here, inside the body compiled for AVX2, from the
-/// query: made by the caller it went through memory (its fields stored, then loaded
-/// back at the walk's start).
+/// The ray's eight-wide form and the leaf tests (with the ray's pack form) are made here,
+/// inside the body compiled for AVX2, from the query: made by the caller they went
+/// through memory (their fields stored, then loaded back at the walk's start).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn intersect_packs_avx2<K: Kernel, L: NearestPacks>(
@@ -485,12 +532,71 @@ fn intersect_packs_avx2<K: Kernel, L: NearestPacks>(
     root: u32,
     t_min: f32,
     t_max: f32,
-    leaves: &mut L,
-) -> f32 {
+    make: impl FnOnce() -> L,
+) -> L::Found {
     let q8 = Query8::new::<K>(q);
-    bvh.walk::<Avx2>(&q8, stack, root, t_min, t_max, |first, count, t_max| {
-        leaves.nearest::<Avx2>(first, count, t_max)
-    })
+    let mut leaves = make();
+    let Stack { entries, frame, .. } = stack;
+    // The NaN repair chosen once for the whole walk: two walks, one with it, one without
+    // (nearly every ray), instead of a branch at every node. Each has its own leaf
+    // closure: one closure called from both would be kept out of line.
+    if q8.fix_nan {
+        bvh.walk_entries::<Avx2Fixed<true>>(&q8, entries, root, t_min, t_max, |f, c, t| {
+            leaves.nearest::<Avx2>(frame, f, c, t)
+        });
+    } else {
+        bvh.walk_entries::<Avx2Fixed<false>>(&q8, entries, root, t_min, t_max, |f, c, t| {
+            leaves.nearest::<Avx2>(frame, f, c, t)
+        });
+    }
+    leaves.found()
+}
+
+/// [`intersect_packs_avx2`] with the SSE box test and the portable pack test. Out of
+/// line, so that the choice between them ([`intersect_packs`]) stays small enough to be
+/// inlined into the caller.
+#[inline(never)]
+fn intersect_packs_sse<K: Kernel, L: NearestPacks>(
+    bvh: &Bvh8,
+    q: &RayQuery,
+    stack: &mut Stack,
+    root: u32,
+    t_min: f32,
+    t_max: f32,
+    make: impl FnOnce() -> L,
+) -> L::Found {
+    let q8 = Query8::new::<K>(q);
+    let mut leaves = make();
+    let Stack { entries, frame, .. } = stack;
+    bvh.walk_entries::<Sse>(&q8, entries, root, t_min, t_max, |first, count, t_max| {
+        leaves.nearest::<Sse>(frame, first, count, t_max)
+    });
+    leaves.found()
+}
+
+/// The nearest-first walk of `bvh` over packed leaves from inner node `root`, for the ray
+/// of `q` with the box tests of kernel `K` and the leaf tests `make` makes: box and pack
+/// tests in AVX2 when `avx2`, portable otherwise. Returns what the leaf tests found
+/// ([`NearestPacks::found`]).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
+    bvh: &Bvh8,
+    avx2: bool,
+    q: &RayQuery,
+    stack: &mut Stack,
+    root: u32,
+    t_min: f32,
+    t_max: f32,
+    make: impl FnOnce() -> L,
+) -> L::Found {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: as in `intersect`.
+        return unsafe { intersect_packs_avx2::<K, L>(bvh, q, stack, root, t_min, t_max, make) };
+    }
+    let _ = avx2;
+    intersect_packs_sse::<K, L>(bvh, q, stack, root, t_min, t_max, make)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -506,33 +612,6 @@ fn any_hit_packs_avx2<L: PackLeaves>(
 ) -> bool {
     bvh.walk_any::<Avx2, true>(q8, stack, root, t_min, t_max, |first, count| {
         leaves.any::<Avx2>(first, count)
-    })
-}
-
-/// The nearest-first walk of `bvh` over packed leaves from inner node `root`, for the ray
-/// of `q` with the box tests of kernel `K`: box and pack tests in AVX2 when `avx2`,
-/// portable otherwise.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
-    bvh: &Bvh8,
-    avx2: bool,
-    q: &RayQuery,
-    stack: &mut Stack,
-    root: u32,
-    t_min: f32,
-    t_max: f32,
-    leaves: &mut L,
-) -> f32 {
-    #[cfg(target_arch = "x86_64")]
-    if avx2 {
-        // SAFETY: as in `intersect`.
-        return unsafe { intersect_packs_avx2::<K, L>(bvh, q, stack, root, t_min, t_max, leaves) };
-    }
-    let _ = avx2;
-    let q8 = Query8::new::<K>(q);
-    bvh.walk::<Sse>(&q8, stack, root, t_min, t_max, |first, count, t_max| {
-        leaves.nearest::<Sse>(first, count, t_max)
     })
 }
 

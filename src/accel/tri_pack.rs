@@ -16,7 +16,7 @@
 //! time; both are tested against each other and against the scalar test below).
 
 use crate::geom::triangle::{WatertightRay, edge, finish_watertight};
-use crate::geom::{Triangle, TriangleHit};
+use crate::geom::{RayQuery, Triangle, TriangleHit};
 use glam::Vec3;
 
 /// Up to four consecutive triangles of one leaf of a mesh's tree (in leaf order): a leaf
@@ -121,7 +121,8 @@ pub fn pack_lanes(count: u32, j: u32) -> u32 {
 pub struct PackRay {
     /// `k[j]`: the axis that becomes the `j`-th (x, y, z), so that corner `c`'s comes
     /// from row `3 * c + k[j]`. Private, so that every value is below 3, as
-    /// [`Self::new`] makes them (the AVX2 test relies on it for its loads).
+    /// [`Self::new`] and [`Self::from_query`] make them (the AVX2 test relies on it for
+    /// its loads).
     k: [usize; 3],
     /// The origin's components in that order.
     pub(super) o: [f32; 3],
@@ -143,6 +144,35 @@ impl PackRay {
             sx,
             sy,
         }
+    }
+
+    /// [`Self::new`] of [`WatertightRay::from_query`] of `q`, and that preparation's scale
+    /// of z ([`WatertightRay::sz`]): the same values, bit for bit (the same axes, the same
+    /// components, the same products), made without the preparation in memory. Each
+    /// permuted component is one load from the query at the axis's index (the axes are
+    /// below 3, and the arrays of three need no check): through glam's component index
+    /// each was a branch on the axis, and through the preparation a store and a reload.
+    #[inline(always)]
+    #[must_use]
+    pub fn from_query(q: &RayQuery) -> (Self, f32) {
+        let d: &[f32; 3] = q.ray.dir.as_ref();
+        let o: &[f32; 3] = q.ray.origin.as_ref();
+        let inv: &[f32; 3] = q.inv_dir.as_ref();
+        // The axis `WatertightRay::from_query` makes z (the same call on the same values),
+        // then the next and the one after, as its table has them.
+        let kz = q.ray.dir.abs().max_position().min(2);
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kz == 0 { 2 } else { kz - 1 };
+        let sz = inv[kz];
+        (
+            Self {
+                k: [kx, ky, kz],
+                o: [o[kx], o[ky], o[kz]],
+                sx: -d[kx] * sz,
+                sy: -d[ky] * sz,
+            },
+            sz,
+        )
     }
 
     /// The row of corner `c`'s coordinate that becomes its `j`-th: below 9 for `c`
@@ -393,6 +423,59 @@ mod tests {
                 assert_eq!(frame.finish(lane, w, 0.0, short), scalar(short));
                 assert_eq!(frame.finish(lane, w, 0.0, h.t), Some(h));
             }
+        }
+    }
+
+    /// The pack form made straight from the query is the one made through the watertight
+    /// preparation, bit for bit, and so is its scale of z: random rays, rays along and
+    /// between the axes (ties of the largest component, either sign, signed zeros), and
+    /// rays of NaN, infinite and huge or tiny components.
+    #[test]
+    fn pack_ray_from_the_query_is_the_pack_ray_of_the_watertight_preparation() {
+        let mut rng = Rng::seeded(0x9e37_79b9_7f4a_7c15);
+        let mut dirs = Vec::new();
+        for _ in 0..2000 {
+            dirs.push(point(&mut rng, 2.0));
+        }
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        for a in [
+            0.0f32,
+            -0.0,
+            1.0,
+            -1.0,
+            s,
+            -s,
+            0.5,
+            f32::NAN,
+            f32::INFINITY,
+            1e-30,
+        ] {
+            for b in [0.0f32, -0.0, 1.0, -1.0, s, -s, f32::NEG_INFINITY] {
+                for c in [0.0f32, -0.0, 1.0, -1.0, s, 0.5] {
+                    dirs.extend([Vec3::new(a, b, c), Vec3::new(b, c, a), Vec3::new(c, a, b)]);
+                }
+            }
+        }
+        let origins = [
+            Vec3::ZERO,
+            Vec3::new(1.0, -2.0, 3.0),
+            Vec3::new(-1e30, 5e-39, 7e20),
+            Vec3::new(f32::NAN, 0.0, -0.0),
+        ];
+        let bits = |v: [f32; 3]| v.map(f32::to_bits);
+        for (i, &dir) in dirs.iter().enumerate() {
+            let origin = origins[i % origins.len()] + point(&mut rng, 10.0);
+            let q = RayQuery::new(Ray { origin, dir });
+            let w = WatertightRay::from_query(&q);
+            let want = PackRay::new(&w);
+            let (got, sz) = PackRay::from_query(&q);
+            assert_eq!(got.k, want.k, "{dir:?}");
+            assert_eq!(bits(got.o), bits(want.o), "{dir:?}");
+            assert_eq!(
+                bits([got.sx, got.sy, sz]),
+                bits([want.sx, want.sy, w.sz()]),
+                "{dir:?}"
+            );
         }
     }
 
