@@ -27,7 +27,7 @@ pub use bvh8::Bvh8;
 use crate::geom::numerics::{Kernel, TriangleRay};
 use crate::geom::{Aabb, Intersection, Plane, Ray, RayQuery, Shape, Triangle};
 use crate::scene::Object;
-use glam::Vec2;
+use glam::{Vec2, Vec3A};
 
 /// Reorders `v` so that `v[k]` becomes the old `v[order[k]]`: a parallel gather into a
 /// new array (following the permutation's cycles in place saves the copy but misses the
@@ -92,8 +92,25 @@ pub struct Accel {
     /// Each object's mesh tree, if it is a mesh: boxed, so that a scene of 100,000
     /// spheres holds 8 bytes per object here, not a tree's 112.
     mesh_bvhs: Vec<Option<Box<mesh_tree::MeshBvh>>>,
+    /// When the meshes' layer is one leaf (no four-wide node): each mesh's box in SSE
+    /// form, in the leaf's order, with its object ([`RootMesh`]).
+    root_meshes: Vec<RootMesh>,
+    /// Whether the bounded objects are all meshes (with at least one): no spheres, no
+    /// single triangles, no instances.
+    meshes_only: bool,
     instances: instance::InstanceLayer,
     stats: AccelStats,
+}
+
+/// A mesh of a meshes' layer that is one leaf: its tree's box in SSE registers' form and
+/// its object, side by side, so that a ray that misses every mesh box (most rays of a
+/// scene of one model on a floor) reads one array and no tree. The same box as the
+/// tree's ([`mesh_tree::MeshBvh::bounds`]), so the same test.
+#[derive(Debug, Clone, Copy)]
+struct RootMesh {
+    lo: Vec3A,
+    hi: Vec3A,
+    object: u32,
 }
 
 /// Per-thread traversal stacks, reused from ray to ray.
@@ -196,12 +213,34 @@ impl Accel {
         let (meshes, s) = Layer::build(meshes, |&object| objects_bounds(objects, object), method);
         layer("meshes", meshes.items.len(), s, meshes.bvh.len());
         stats.unbounded = planes.len();
+        let root_meshes = if meshes.bvh.is_empty() {
+            meshes
+                .items
+                .iter()
+                .filter_map(|&object| {
+                    let b = mesh_bvhs[object as usize].as_ref()?.bounds();
+                    Some(RootMesh {
+                        lo: b.min.into(),
+                        hi: b.max.into(),
+                        object,
+                    })
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let meshes_only = spheres.is_empty()
+            && instances.is_empty()
+            && triangles.items.is_empty()
+            && !meshes.items.is_empty();
         Self {
             planes,
             spheres,
             triangles,
             meshes,
             mesh_bvhs,
+            root_meshes,
+            meshes_only,
             instances,
             stats,
         }
@@ -249,53 +288,58 @@ impl Accel {
             mesh8,
             spheres,
         } = scratch;
-        if !self.spheres.is_empty()
-            && let Some((t, object)) = self.spheres.intersect::<K>(&q, spheres, t_min, t_max)
-        {
-            t_max = t;
-            best = Some(Intersection {
-                t,
-                object,
-                triangle: 0,
-                bary: Vec2::ZERO,
-            });
-        }
-        if !self.instances.is_empty()
-            && let Some(h) = self
-                .instances
-                .intersect::<K>(objects, ray, &q, t_min, t_max, top, mesh)
-        {
-            t_max = h.t;
-            best = Some(h);
-        }
-        if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
-            return best;
-        }
         // Prepared at the first triangle leaf the ray reaches: most rays that miss every
         // mesh box never pay for it.
         let mut tri_ray = LazyTriangleRay::new(ray);
-        let triangles = &self.triangles;
-        if !triangles.items.is_empty() {
-            t_max = triangles
-                .bvh
-                .intersect::<K>(&q, top, t_min, t_max, |first, count, t_max| {
-                    let (k, h) = nearest_triangle::<K>(
-                        &triangles.items,
-                        first,
-                        count,
-                        tri_ray.get_for(&q),
-                        t_min,
-                        t_max,
-                    )?;
-                    let object = triangles.objects[k as usize];
-                    best = Some(Intersection {
-                        t: h.t,
-                        object,
-                        triangle: 0,
-                        bary: h.bary,
-                    });
-                    Some(h.t)
+        // A scene whose bounded objects are all meshes (a model or a few on a floor) skips
+        // the other kinds' checks at once: the layers it skips are empty.
+        if !self.meshes_only {
+            if !self.spheres.is_empty()
+                && let Some((t, object)) = self.spheres.intersect::<K>(&q, spheres, t_min, t_max)
+            {
+                t_max = t;
+                best = Some(Intersection {
+                    t,
+                    object,
+                    triangle: 0,
+                    bary: Vec2::ZERO,
                 });
+            }
+            if !self.instances.is_empty()
+                && let Some(h) = self
+                    .instances
+                    .intersect::<K>(objects, ray, &q, t_min, t_max, top, mesh)
+            {
+                t_max = h.t;
+                best = Some(h);
+            }
+            if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
+                return best;
+            }
+            let triangles = &self.triangles;
+            if !triangles.items.is_empty() {
+                t_max =
+                    triangles
+                        .bvh
+                        .intersect::<K>(&q, top, t_min, t_max, |first, count, t_max| {
+                            let (k, h) = nearest_triangle::<K>(
+                                &triangles.items,
+                                first,
+                                count,
+                                tri_ray.get_for(&q),
+                                t_min,
+                                t_max,
+                            )?;
+                            let object = triangles.objects[k as usize];
+                            best = Some(Intersection {
+                                t: h.t,
+                                object,
+                                triangle: 0,
+                                bary: h.bary,
+                            });
+                            Some(h.t)
+                        });
+            }
         }
         let meshes = &self.meshes;
         if K::NUMERICS.safe_boxes && meshes.bvh.is_empty() {
@@ -304,14 +348,17 @@ impl Accel {
             // ([`crate::geom::SseRay::enters`], the same robust test), before anything is prepared:
             // a ray that misses every mesh costs little more than that. The same meshes
             // in the same order with the same `t_max`: the same hit.
+            // The boxes are read side by side from `root_meshes` (the same boxes, in the
+            // same order, of the meshes that have trees), the tree only once entered.
             let sse = q.sse();
-            for &object in &meshes.items {
+            for m in &self.root_meshes {
+                if !sse.enters_between(m.lo, m.hi, t_min, t_max) {
+                    continue;
+                }
+                let object = m.object;
                 let Some(bvh) = self.mesh_bvhs[object as usize].as_ref() else {
                     continue;
                 };
-                if !sse.enters(bvh.bounds(), t_min, t_max) {
-                    continue;
-                }
                 if let Some(h) = Self::intersect_mesh_tree::<K>(
                     objects,
                     object,
@@ -794,6 +841,89 @@ mod tests {
             }
             assert!(blocked > 1000 && free > 1000, "{blocked} {free}");
         }
+    }
+
+    /// Scenes whose bounded objects are all meshes (the layout `Accel::intersect` checks
+    /// with the meshes' boxes side by side when the meshes' layer is one leaf, and whose
+    /// other layers it skips): one to seven bunnies, of two sizes, around the origin and
+    /// far from it, with two planes, and the same with one sphere besides (the other
+    /// layers then checked again). The nearest hit is the brute force's.
+    #[test]
+    fn scenes_of_meshes_alone_agree_with_brute_force() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bunny.obj");
+        let bytes = std::fs::read(&path).unwrap();
+        let mut rng = Rng::seeded(0x2545_f491_4f6c_dd1d);
+        for (count, far) in [(1, 0.0), (3, 0.0), (7, 0.0), (2, 3e4)] {
+            let mut objects = Vec::new();
+            for k in 0..count {
+                let offset = if k == 0 {
+                    Vec3::new(-3.0, 0.0, 0.0)
+                } else {
+                    random_point(&mut rng, -6.0, 6.0)
+                } + Vec3::splat(far);
+                let scale = if k % 2 == 0 { 25.0 } else { 12.0 };
+                let mesh = obj::parse(&path, &bytes, ShaderId(0), scale, offset)
+                    .unwrap()
+                    .mesh;
+                objects.push(Object {
+                    shape: Shape::Mesh(mesh),
+                    shader: ShaderId(0),
+                });
+            }
+            for (n, p) in [(Vec3::Y, -7.0), (Vec3::X, 9.0)] {
+                objects.push(Object {
+                    shape: Shape::Plane(crate::geom::Plane::new(n, n * p + Vec3::splat(far))),
+                    shader: ShaderId(0),
+                });
+            }
+            for with_sphere in [false, true] {
+                let mut objects = objects.clone();
+                if with_sphere {
+                    objects.push(Object {
+                        shape: Shape::Sphere(Sphere::new(Vec3::splat(far + 1.0), 0.7)),
+                        shader: ShaderId(0),
+                    });
+                }
+                let reference = objects.clone();
+                let accel = Accel::build(&mut objects, SplitMethod::Sah);
+                assert_eq!(accel.meshes_only, !with_sphere);
+                if far == 0.0 {
+                    check_against_brute_force(&accel, &objects, &reference, &mut rng);
+                } else {
+                    check_far_against_brute_force(&accel, &objects, &reference, &mut rng, far);
+                }
+            }
+        }
+    }
+
+    /// [`check_against_brute_force`] for a scene moved by `far` on every axis.
+    fn check_far_against_brute_force(
+        accel: &Accel,
+        objects: &[Object],
+        reference: &[Object],
+        rng: &mut Rng,
+        far: f32,
+    ) {
+        let mut scratch = Scratch::default();
+        let mut hits = 0;
+        for i in 0..3000 {
+            let origin = random_point(rng, -10.0, 10.0) + Vec3::splat(far);
+            let target = random_point(rng, -6.0, 6.0) + Vec3::splat(far);
+            let Some(dir) = (target - origin).try_normalize() else {
+                continue;
+            };
+            let ray = Ray::new(origin, dir);
+            let expect = brute_force(reference, &ray);
+            let got = accel
+                .intersect::<Robust>(objects, &ray, 1e-5, f32::INFINITY, &mut scratch)
+                .map(|h| h.t);
+            assert_eq!(got, expect, "ray {i}: {ray:?}");
+            hits += usize::from(expect.is_some());
+        }
+        assert!(
+            hits > 1000,
+            "the test rays must mostly hit something ({hits})"
+        );
     }
 
     fn check_against_brute_force(

@@ -93,7 +93,13 @@ impl SseRay {
     #[inline(always)]
     #[must_use]
     pub fn enters(&self, b: &Aabb, t_min: f32, t_max: f32) -> bool {
-        let (lo, hi) = (Vec3A::from(b.min), Vec3A::from(b.max));
+        self.enters_between(Vec3A::from(b.min), Vec3A::from(b.max), t_min, t_max)
+    }
+
+    /// [`Self::enters`] for the box from `lo` to `hi`, its corners already in SSE form.
+    #[inline(always)]
+    #[must_use]
+    pub fn enters_between(&self, lo: Vec3A, hi: Vec3A, t_min: f32, t_max: f32) -> bool {
         let near_planes = Vec3A::select(self.neg, hi, lo);
         let far_planes = Vec3A::select(self.neg, lo, hi);
         let near = (near_planes - self.origin) * self.inv * (1.0 - 2.0 * gamma(3));
