@@ -43,13 +43,11 @@ pub struct Query8 {
     /// Per axis, the row of [`Node8::bounds`] that holds the near planes (the minimum,
     /// `axis`, for a direction component that is not negative; the maximum, `3 + axis`,
     /// otherwise) and the row of the far planes: always below 6. Choosing the rows once
-    /// per ray picks the same planes a per-lane blend on the sign would.
+    /// per ray picks the same planes a per-lane blend on the sign would. Kept as the
+    /// rows' byte offsets in `bounds` (32 bytes a row: below 192), which the AVX2 loads
+    /// use as they are (from row numbers, the walk recomputed them at every node).
     near: [usize; 3],
     far: [usize; 3],
-    /// The same rows as byte offsets in [`Node8::bounds`] (32 bytes a row), for the AVX2
-    /// loads: offsets the walk keeps, where it recomputed them from the rows at every node.
-    near_bytes: [usize; 3],
-    far_bytes: [usize; 3],
     /// Replace NaN slab distances (a ray inside a slab plane, `0 * inf`): safe boxes and a
     /// direction component with an infinite reciprocal.
     fix_nan: bool,
@@ -83,10 +81,8 @@ impl Query8 {
             origin: o.to_array(),
             inv_near: n.to_array(),
             inv_far: f.to_array(),
-            near: [near(0), near(1), near(2)],
-            far: [far(0), far(1), far(2)],
-            near_bytes: [32 * near(0), 32 * near(1), 32 * near(2)],
-            far_bytes: [32 * far(0), 32 * far(1), 32 * far(2)],
+            near: [ROW * near(0), ROW * near(1), ROW * near(2)],
+            far: [ROW * far(0), ROW * far(1), ROW * far(2)],
             // In SSE lanes: one compare and mask for the three components.
             fix_nan: K::NUMERICS.safe_boxes && !glam::Vec3A::from(i).is_finite(),
         }
@@ -94,6 +90,10 @@ impl Query8 {
 }
 
 const _: () = assert!(std::mem::align_of::<Node8>() == 64);
+
+/// The bytes of one row of [`Node8::bounds`] (eight `f32`).
+const ROW: usize = 32;
+const _: () = assert!(std::mem::size_of::<[f32; 8]>() == ROW);
 
 /// Whether this processor has AVX2.
 #[must_use]
@@ -162,8 +162,8 @@ pub(super) trait PackLeaves {
 /// One axis of [`Sse::test`]: near and far slab distances of the eight children.
 #[inline(always)]
 fn sse_slab(n: &Node8, q: &Query8, axis: usize) -> (f32x8, f32x8) {
-    let lo = f32x8::from(n.bounds[q.near[axis]]);
-    let hi = f32x8::from(n.bounds[q.far[axis]]);
+    let lo = f32x8::from(n.bounds[q.near[axis] / ROW]);
+    let hi = f32x8::from(n.bounds[q.far[axis] / ROW]);
     let o = f32x8::splat(q.origin[axis]);
     let near = (lo - o) * f32x8::splat(q.inv_near[axis]);
     let far = (hi - o) * f32x8::splat(q.inv_far[axis]);
@@ -290,19 +290,17 @@ fn avx2_slab<const FIX_NAN: bool>(
         _CMP_UNORD_Q, _mm256_blendv_ps, _mm256_cmp_ps, _mm256_load_ps, _mm256_mul_ps,
         _mm256_set1_ps, _mm256_sub_ps,
     };
-    debug_assert!(q.near[axis] < 6 && q.far[axis] < 6);
-    debug_assert!(q.near_bytes[axis] == 32 * q.near[axis]);
-    debug_assert!(q.far_bytes[axis] == 32 * q.far[axis]);
-    // SAFETY: as in `avx2_test`, its only caller. The rows `near` and `far` are below 6
-    // (`Query8::new` makes them so, and its fields are private to this module), and
-    // `near_bytes`, `far_bytes` are those rows times 32, the bytes of a row (made with
-    // them), so each load reads eight f32 of one row of `bounds`; a row starts at a
-    // multiple of 32 bytes in a node aligned to 64 (asserted above), as the aligned load
-    // requires.
+    debug_assert!(q.near[axis] < 6 * ROW && q.far[axis] < 6 * ROW);
+    debug_assert!(q.near[axis] % ROW == 0 && q.far[axis] % ROW == 0);
+    // SAFETY: as in `avx2_test`, its only caller. The offsets `near` and `far` are those
+    // of rows below 6 (`Query8::new` makes them `ROW` times such a row, and its fields are
+    // private to this module), so each load reads the eight f32 of one row of `bounds`;
+    // a row starts at a multiple of 32 bytes in a node aligned to 64 (asserted above), as
+    // the aligned load requires.
     unsafe {
         let rows = n.bounds.as_ptr().cast::<u8>();
-        let lo = _mm256_load_ps(rows.add(q.near_bytes[axis]).cast::<f32>());
-        let hi = _mm256_load_ps(rows.add(q.far_bytes[axis]).cast::<f32>());
+        let lo = _mm256_load_ps(rows.add(q.near[axis]).cast::<f32>());
+        let hi = _mm256_load_ps(rows.add(q.far[axis]).cast::<f32>());
         let o = _mm256_set1_ps(q.origin[axis]);
         let mut near = _mm256_mul_ps(_mm256_sub_ps(lo, o), _mm256_set1_ps(q.inv_near[axis]));
         let mut far = _mm256_mul_ps(_mm256_sub_ps(hi, o), _mm256_set1_ps(q.inv_far[axis]));
