@@ -88,8 +88,9 @@ impl MeshBvh {
     }
 
     /// The nearest hit among `tris` (the mesh's triangles, in leaf order) in
-    /// `[t_min, t_max]`: the triangle's index and hit.
-    #[inline]
+    /// `[t_min, t_max]`: the triangle's index and hit. Always inlined, as
+    /// [`super::Accel::intersect`]'s use of it.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(super) fn intersect<K: Kernel>(
         &self,

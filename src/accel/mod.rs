@@ -415,8 +415,10 @@ impl Accel {
         Self::intersect_mesh_tree::<K>(objects, object, bvh, q, tri_ray, t_min, t_max, stack)
     }
 
-    /// [`Self::intersect_mesh`] with the mesh's tree `bvh` already looked up.
-    #[inline]
+    /// [`Self::intersect_mesh`] with the mesh's tree `bvh` already looked up. Always
+    /// inlined: what is left of it once the walk is out of line (its object's hit record)
+    /// costs less than a call's passing of the ray and the range through memory.
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn intersect_mesh_tree<K: Kernel>(
         objects: &[Object],
