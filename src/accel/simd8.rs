@@ -291,7 +291,7 @@ fn avx2_slab<const FIX_NAN: bool>(
         _mm256_set1_ps, _mm256_sub_ps,
     };
     debug_assert!(q.near[axis] < 6 * ROW && q.far[axis] < 6 * ROW);
-    debug_assert!(q.near[axis] % ROW == 0 && q.far[axis] % ROW == 0);
+    debug_assert!(q.near[axis].is_multiple_of(ROW) && q.far[axis].is_multiple_of(ROW));
     // SAFETY: as in `avx2_test`, its only caller. The offsets `near` and `far` are those
     // of rows below 6 (`Query8::new` makes them `ROW` times such a row, and its fields are
     // private to this module), so each load reads the eight f32 of one row of `bounds`;
