@@ -346,8 +346,27 @@ mod tests {
         (mesh, packed, plain)
     }
 
-    /// Rays at the bunny's corners, edge midpoints and random points, from all around.
+    /// Rays at the bunny's corners, edge midpoints and random points, from all around,
+    /// and rays along the axes (both ways) through corners and centroids: their zero
+    /// direction components make infinite reciprocals, and through a corner (a box's
+    /// bound) the slab distances NaN, which the walks repair.
     fn rays(mesh: &Mesh, rng: &mut Rng) -> Vec<Ray> {
+        let mut v = rays_around(mesh, rng);
+        for (i, t) in mesh.triangles.iter().enumerate().step_by(37) {
+            let target = if i % 2 == 0 {
+                t.a
+            } else {
+                (t.a + t.b + t.c) / 3.0
+            };
+            for d in [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z] {
+                v.push(Ray::new(target - 20.0 * d, d));
+            }
+        }
+        v
+    }
+
+    /// Rays at the bunny's corners, edge midpoints and random points, from all around.
+    fn rays_around(mesh: &Mesh, rng: &mut Rng) -> Vec<Ray> {
         let c = mesh.bounds().centroid();
         let mut v = Vec::new();
         for (i, t) in mesh.triangles.iter().enumerate().step_by(3) {
