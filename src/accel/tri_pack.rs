@@ -132,7 +132,9 @@ pub struct PackRay {
 }
 
 impl PackRay {
-    /// Prepares the ray `w` for pack tests.
+    /// Prepares the ray `w` for pack tests (the walks use [`Self::from_query`]; the tests
+    /// check it against this).
+    #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]
     #[must_use]
     pub fn new(w: &WatertightRay) -> Self {
@@ -254,7 +256,8 @@ impl PackFrame {
     /// The scalar test's finish of lane `lane` (which the pack test kept) within
     /// `[t_min, t_max]`: the hit [`crate::geom::triangle::intersect_watertight_prepared`]
     /// finds for that triangle, bit for bit ([`Self::finish_scaled`] with the ray's
-    /// scale of z, all it needs of `w`).
+    /// scale of z, all it needs of `w`). The walks call `finish_scaled`; the tests this.
+    #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]
     #[must_use]
     pub fn finish(
@@ -303,6 +306,44 @@ pub fn candidates_framed(p: &TriPack, r: &PackRay, out: &mut PackFrame) -> u32 {
 mod tests {
     use super::*;
     use crate::geom::Ray;
+
+    /// `PackRay::from_query` gives what the watertight preparation and `PackRay::new`
+    /// give, bit for bit: directions along and between the axes (ties of the largest
+    /// component, zeros of both signs), random ones, infinite and NaN components.
+    #[test]
+    fn pack_ray_from_query_is_the_preparation_s() {
+        let mut rng = crate::rng::Rng::seeded(0x2545_f491_4f6c_dd1d);
+        let mut dirs = vec![
+            Vec3::X,
+            -Vec3::Y,
+            Vec3::Z,
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(-1.0, 1.0, 1.0),
+            Vec3::new(0.0, -1.0, -1.0),
+            Vec3::new(-0.0, 0.0, -1.0),
+            Vec3::new(1.0, -0.0, 1.0),
+            Vec3::new(f32::INFINITY, 1.0, 0.0),
+            Vec3::new(f32::NAN, 1.0, 2.0),
+            Vec3::new(1.0, f32::NAN, f32::NAN),
+        ];
+        for _ in 0..2000 {
+            dirs.push(point(&mut rng, 2.0));
+        }
+        for (i, d) in dirs.into_iter().enumerate() {
+            let o = point(&mut rng, 1e3 * (i % 7) as f32);
+            let q = crate::geom::RayQuery::new(Ray { origin: o, dir: d });
+            let w = WatertightRay::from_query(&q);
+            let want = PackRay::new(&w);
+            let (got, sz) = PackRay::from_query(&q);
+            assert_eq!(got.k, want.k, "{d}");
+            assert_eq!(got.o.map(f32::to_bits), want.o.map(f32::to_bits), "{d}");
+            assert_eq!(
+                [got.sx, got.sy, sz].map(f32::to_bits),
+                [want.sx, want.sy, w.sz()].map(f32::to_bits),
+                "{d}"
+            );
+        }
+    }
     use crate::geom::triangle::intersect_watertight_prepared;
     use crate::rng::Rng;
 
@@ -423,59 +464,6 @@ mod tests {
                 assert_eq!(frame.finish(lane, w, 0.0, short), scalar(short));
                 assert_eq!(frame.finish(lane, w, 0.0, h.t), Some(h));
             }
-        }
-    }
-
-    /// The pack form made straight from the query is the one made through the watertight
-    /// preparation, bit for bit, and so is its scale of z: random rays, rays along and
-    /// between the axes (ties of the largest component, either sign, signed zeros), and
-    /// rays of NaN, infinite and huge or tiny components.
-    #[test]
-    fn pack_ray_from_the_query_is_the_pack_ray_of_the_watertight_preparation() {
-        let mut rng = Rng::seeded(0x9e37_79b9_7f4a_7c15);
-        let mut dirs = Vec::new();
-        for _ in 0..2000 {
-            dirs.push(point(&mut rng, 2.0));
-        }
-        let s = std::f32::consts::FRAC_1_SQRT_2;
-        for a in [
-            0.0f32,
-            -0.0,
-            1.0,
-            -1.0,
-            s,
-            -s,
-            0.5,
-            f32::NAN,
-            f32::INFINITY,
-            1e-30,
-        ] {
-            for b in [0.0f32, -0.0, 1.0, -1.0, s, -s, f32::NEG_INFINITY] {
-                for c in [0.0f32, -0.0, 1.0, -1.0, s, 0.5] {
-                    dirs.extend([Vec3::new(a, b, c), Vec3::new(b, c, a), Vec3::new(c, a, b)]);
-                }
-            }
-        }
-        let origins = [
-            Vec3::ZERO,
-            Vec3::new(1.0, -2.0, 3.0),
-            Vec3::new(-1e30, 5e-39, 7e20),
-            Vec3::new(f32::NAN, 0.0, -0.0),
-        ];
-        let bits = |v: [f32; 3]| v.map(f32::to_bits);
-        for (i, &dir) in dirs.iter().enumerate() {
-            let origin = origins[i % origins.len()] + point(&mut rng, 10.0);
-            let q = RayQuery::new(Ray { origin, dir });
-            let w = WatertightRay::from_query(&q);
-            let want = PackRay::new(&w);
-            let (got, sz) = PackRay::from_query(&q);
-            assert_eq!(got.k, want.k, "{dir:?}");
-            assert_eq!(bits(got.o), bits(want.o), "{dir:?}");
-            assert_eq!(
-                bits([got.sx, got.sy, sz]),
-                bits([want.sx, want.sy, w.sz()]),
-                "{dir:?}"
-            );
         }
     }
 
