@@ -16,7 +16,7 @@
 //! time; both are tested against each other and against the scalar test below).
 
 use crate::geom::triangle::{WatertightRay, edge, finish_watertight};
-use crate::geom::{Triangle, TriangleHit};
+use crate::geom::{RayQuery, Triangle, TriangleHit};
 use glam::Vec3;
 
 /// Up to four consecutive triangles of one leaf of a mesh's tree (in leaf order): a leaf
@@ -121,7 +121,8 @@ pub fn pack_lanes(count: u32, j: u32) -> u32 {
 pub struct PackRay {
     /// `k[j]`: the axis that becomes the `j`-th (x, y, z), so that corner `c`'s comes
     /// from row `3 * c + k[j]`. Private, so that every value is below 3, as
-    /// [`Self::new`] makes them (the AVX2 test relies on it for its loads).
+    /// [`Self::new`] and [`Self::from_query`] make them (the AVX2 test relies on it for
+    /// its loads).
     k: [usize; 3],
     /// The origin's components in that order.
     pub(super) o: [f32; 3],
@@ -131,7 +132,9 @@ pub struct PackRay {
 }
 
 impl PackRay {
-    /// Prepares the ray `w` for pack tests.
+    /// Prepares the ray `w` for pack tests (the walks use [`Self::from_query`]; the tests
+    /// check it against this).
+    #[cfg_attr(not(test), allow(dead_code))]
     #[inline(always)]
     #[must_use]
     pub fn new(w: &WatertightRay) -> Self {
@@ -145,30 +148,33 @@ impl PackRay {
         }
     }
 
-    /// [`Self::new`] of [`WatertightRay::from_query`]`(q)`, and that preparation's scale
-    /// of z, made without the preparation (the shadow rays' any-hit walk,
-    /// [`super::mesh_tree`]): its axis table and the origin's permutation were indexed
-    /// through memory, about 40 instructions a ray on the path to its first node test;
-    /// here one branch on the axis chosen, which shadow rays towards one light nearly
-    /// always take the same way. The same values, bit for bit (tested below).
+    /// [`Self::new`] of [`WatertightRay::from_query`] of `q`, and that preparation's scale
+    /// of z ([`WatertightRay::sz`]): the same values, bit for bit (the same axes, the same
+    /// components, the same products), made without the preparation in memory. Each
+    /// permuted component is one load from the query at the axis's index (the axes are
+    /// below 3, and the arrays of three need no check): through glam's component index
+    /// each was a branch on the axis, and through the preparation a store and a reload.
     #[inline(always)]
     #[must_use]
-    pub fn from_query(q: &crate::geom::RayQuery) -> (Self, f32) {
-        let (d, o, inv) = (q.ray.dir, q.ray.origin, q.inv_dir);
-        // `WatertightRay::from_query`'s choice of z, and its table's x and y.
-        let kz = d.abs().max_position().min(2);
-        let (k, o, dx, dy, sz) = match kz {
-            0 => ([1, 2, 0], [o.y, o.z, o.x], d.y, d.z, inv.x),
-            1 => ([2, 0, 1], [o.z, o.x, o.y], d.z, d.x, inv.y),
-            _ => ([0, 1, 2], [o.x, o.y, o.z], d.x, d.y, inv.z),
-        };
-        let ray = Self {
-            k,
-            o,
-            sx: -dx * sz,
-            sy: -dy * sz,
-        };
-        (ray, sz)
+    pub fn from_query(q: &RayQuery) -> (Self, f32) {
+        let d: &[f32; 3] = q.ray.dir.as_ref();
+        let o: &[f32; 3] = q.ray.origin.as_ref();
+        let inv: &[f32; 3] = q.inv_dir.as_ref();
+        // The axis `WatertightRay::from_query` makes z (the same call on the same values),
+        // then the next and the one after, as its table has them.
+        let kz = q.ray.dir.abs().max_position().min(2);
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kz == 0 { 2 } else { kz - 1 };
+        let sz = inv[kz];
+        (
+            Self {
+                k: [kx, ky, kz],
+                o: [o[kx], o[ky], o[kz]],
+                sx: -d[kx] * sz,
+                sy: -d[ky] * sz,
+            },
+            sz,
+        )
     }
 
     /// The row of corner `c`'s coordinate that becomes its `j`-th: below 9 for `c`
