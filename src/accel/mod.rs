@@ -434,15 +434,12 @@ impl Accel {
         }
         let mut tri_ray = LazyTriangleRay::new(ray);
         let triangles = &self.triangles.items;
-        // Only with triangles (as in `intersect`): the walk's set-up was made for every
-        // shadow ray of a scene without any, before its tree said it was empty.
-        if !triangles.is_empty()
-            && self
-                .triangles
-                .bvh
-                .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                    any_triangle::<K>(triangles, first, count, tri_ray.get_for(&q), t_min, t_max)
-                })
+        if self
+            .triangles
+            .bvh
+            .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
+                any_triangle::<K>(triangles, first, count, tri_ray.get_for(&q), t_min, t_max)
+            })
         {
             return true;
         }
