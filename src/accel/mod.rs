@@ -921,6 +921,24 @@ mod tests {
         }
     }
 
+    /// Asserts that `accel`'s nearest hit of `ray` (test ray number `i`) is at the
+    /// distance the brute-force test of `reference` finds, and returns that distance.
+    fn nearest_agrees(
+        accel: &Accel,
+        objects: &[Object],
+        reference: &[Object],
+        ray: &Ray,
+        scratch: &mut Scratch,
+        i: usize,
+    ) -> Option<f32> {
+        let expect = brute_force(reference, ray);
+        let got = accel
+            .intersect::<Robust>(objects, ray, 1e-5, f32::INFINITY, scratch)
+            .map(|h| h.t);
+        assert_eq!(got, expect, "ray {i}: {ray:?}");
+        expect
+    }
+
     /// [`check_against_brute_force`] for a scene moved by `far` on every axis.
     fn check_far_against_brute_force(
         accel: &Accel,
@@ -938,11 +956,7 @@ mod tests {
                 continue;
             };
             let ray = Ray::new(origin, dir);
-            let expect = brute_force(reference, &ray);
-            let got = accel
-                .intersect::<Robust>(objects, &ray, 1e-5, f32::INFINITY, &mut scratch)
-                .map(|h| h.t);
-            assert_eq!(got, expect, "ray {i}: {ray:?}");
+            let expect = nearest_agrees(accel, objects, reference, &ray, &mut scratch, i);
             hits += usize::from(expect.is_some());
         }
         assert!(
@@ -971,11 +985,7 @@ mod tests {
                 continue;
             };
             let ray = Ray::new(origin, dir);
-            let expect = brute_force(reference, &ray);
-            let got = accel
-                .intersect::<Robust>(objects, &ray, 1e-5, f32::INFINITY, &mut scratch)
-                .map(|h| h.t);
-            assert_eq!(got, expect, "ray {i}: {ray:?}");
+            let expect = nearest_agrees(accel, objects, reference, &ray, &mut scratch, i);
             assert_eq!(
                 accel.occluded::<Robust>(objects, &ray, 1e-5, f32::INFINITY, &mut scratch),
                 expect.is_some()

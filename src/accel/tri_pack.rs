@@ -15,7 +15,9 @@
 //! ran the filter ([`super::simd8`] chooses AVX2 or this module's portable lanes at run
 //! time; both are tested against each other and against the scalar test below).
 
-use crate::geom::triangle::{WatertightRay, edge, finish_watertight};
+#[cfg(test)]
+use crate::geom::triangle::WatertightRay;
+use crate::geom::triangle::{edge, finish_watertight};
 use crate::geom::{RayQuery, Triangle, TriangleHit};
 use glam::Vec3;
 
@@ -134,7 +136,7 @@ pub struct PackRay {
 impl PackRay {
     /// Prepares the ray `w` for pack tests (the walks use [`Self::from_query`]; the tests
     /// check it against this).
-    #[cfg_attr(not(test), allow(dead_code))]
+    #[cfg(test)]
     #[inline(always)]
     #[must_use]
     pub fn new(w: &WatertightRay) -> Self {
@@ -257,7 +259,7 @@ impl PackFrame {
     /// `[t_min, t_max]`: the hit [`crate::geom::triangle::intersect_watertight_prepared`]
     /// finds for that triangle, bit for bit ([`Self::finish_scaled`] with the ray's
     /// scale of z, all it needs of `w`). The walks call `finish_scaled`; the tests this.
-    #[cfg_attr(not(test), allow(dead_code))]
+    #[cfg(test)]
     #[inline(always)]
     #[must_use]
     pub fn finish(

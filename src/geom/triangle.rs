@@ -244,7 +244,7 @@ impl WatertightRay {
     /// What a test of several triangles at once needs to repeat this ray's arithmetic lane
     /// by lane (`accel::tri_pack`): the permutation `k` (the axes that become x, y, z),
     /// the origin's components in that order, and the shears `sx`, `sy`.
-    #[cfg_attr(not(test), allow(dead_code))]
+    #[cfg(test)]
     #[inline(always)]
     #[must_use]
     pub(crate) fn lanes(&self) -> ([usize; 3], [f32; 3], f32, f32) {
@@ -259,6 +259,7 @@ impl WatertightRay {
 
     /// The scale of z, `1 / d[kz]`: all the finish of the test
     /// ([`finish_watertight`]) needs of the ray.
+    #[cfg(test)]
     #[inline(always)]
     #[must_use]
     pub(crate) fn sz(&self) -> f32 {

@@ -502,6 +502,18 @@ mod tests {
     use crate::scene::source::SourceText;
 
     /// A lit sphere on a checkered plane, `image` the scene's image settings.
+    /// The scene of RON `text` (files relative to the crate's root) and its trees.
+    fn load(text: &str) -> (Scene, Accel) {
+        let source = SourceText::new("test.ron", text);
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut scene = match crate::scene::load_str_in(source, root, RenderingSpace::Camera) {
+            Ok(l) => l.scene,
+            Err(e) => panic!("does not load: {e:?}"),
+        };
+        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
+        (scene, accel)
+    }
+
     fn scene(image: &str) -> (Scene, Accel) {
         let text = format!(
             r#"Scene(
@@ -519,14 +531,7 @@ mod tests {
     ],
 )"#
         );
-        let source = SourceText::new("test.ron", &text);
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let mut scene = match crate::scene::load_str_in(source, root, RenderingSpace::Camera) {
-            Ok(l) => l.scene,
-            Err(e) => panic!("does not load: {e:?}"),
-        };
-        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
-        (scene, accel)
+        load(&text)
     }
 
     /// Every pixel's colour, bit for bit, is that of the camera ray through its sample
@@ -610,14 +615,7 @@ mod tests {
     ],
 )"#
         );
-        let source = SourceText::new("test.ron", &text);
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let mut scene = match crate::scene::load_str_in(source, root, RenderingSpace::Camera) {
-            Ok(l) => l.scene,
-            Err(e) => panic!("does not load: {e:?}"),
-        };
-        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
-        (scene, accel)
+        load(&text)
     }
 
     /// The culls change no bit of any pixel and no ray count, with one fixed sample per
