@@ -34,7 +34,11 @@ use glam::{Vec2, Vec3A};
 /// cache on every step: 75 ms instead of 15 for a million triangles).
 fn permute_in_place<T: Copy + Send + Sync>(v: &mut Vec<T>, order: Vec<u32>) {
     use rayon::prelude::*;
-    let gathered: Vec<T> = order.par_iter().map(|&k| v[k as usize]).collect();
+    let gathered: Vec<T> = order
+        .par_iter()
+        .with_min_len(sah::SERIAL_ITEMS)
+        .map(|&k| v[k as usize])
+        .collect();
     *v = gathered;
 }
 

@@ -32,8 +32,17 @@ const BINS: usize = 16;
 const SMALL_BINS: usize = 4;
 /// Nodes with fewer items than this use [`SMALL_BINS`].
 const SMALL_NODE: usize = 128;
-/// Subtrees at least this large are built on another thread.
+/// Binning of a node at least four times this large is shared among threads, in chunks of
+/// this many items.
 const PARALLEL_THRESHOLD: usize = 8192;
+/// Subtrees at least this large are built by `rayon::join` (so on two threads when one is
+/// free): a subtree of 1,024 triangles is about 1.4M instructions of work, against a few
+/// microseconds for a join. The nodes and their slots are the same either way. (At 8,192,
+/// the bench bunny's 3,674 triangles were built on one thread.)
+const PARALLEL_SUBTREE: usize = 1024;
+/// Per-item passes over fewer items than this stay on the calling thread, where a trip
+/// through the pool would cost more than the pass.
+pub(crate) const SERIAL_ITEMS: usize = 4096;
 
 /// An item's box as two SIMD vectors, with its index in the spare lane of `lo` (as bits:
 /// below 2^31 they never form a NaN, and that lane takes no part in any decision).
@@ -133,6 +142,7 @@ pub(crate) fn build(
     }
     let mut items: Vec<Item> = (0..n)
         .into_par_iter()
+        .with_min_len(SERIAL_ITEMS)
         .map(|i| Item::new(&bounds(i), i as u32))
         .collect();
     let all = Bounds::of(&items);
@@ -143,6 +153,7 @@ pub(crate) fn build(
     let mut order = Vec::with_capacity(n);
     items
         .par_iter()
+        .with_min_len(SERIAL_ITEMS)
         .map(Item::index)
         .collect_into_vec(&mut order);
     drop(items);
@@ -277,7 +288,7 @@ fn split_at(
     let go = |items: &mut [Item], first: usize, slots: &mut [[u32; 8]], base: usize, b: &Bounds| {
         build_at(items, first, b, depth + 1, slots, base, packed)
     };
-    let (lo_used, hi_used) = if n >= PARALLEL_THRESHOLD {
+    let (lo_used, hi_used) = if n >= PARALLEL_SUBTREE {
         rayon::join(
             || go(lo_items, first, lo_slots, lo_base, &lo_bounds),
             || go(hi_items, first + mid, hi_slots, hi_base, &hi_bounds),

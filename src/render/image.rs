@@ -41,7 +41,8 @@ impl Transfer {
     }
 }
 
-/// The sRGB curve, rounded to 8 bits (half away from zero).
+/// The sRGB curve, rounded to 8 bits (half away from zero): what the tables give, without them.
+#[cfg(test)]
 fn srgb_exact(c: f32) -> u8 {
     let s = if c <= 0.003_130_8 {
         12.92 * c
@@ -51,41 +52,85 @@ fn srgb_exact(c: f32) -> u8 {
     (s * 255.0).round() as u8
 }
 
-/// For each 8-bit value `v` in 1..=255, the smallest `c` in [0, 1] that [`srgb_exact`]
-/// maps to `v` or more. Encoding is then a binary search, with exactly the results of
-/// the formula but no `powf` per channel.
-fn srgb_thresholds() -> &'static [f32; 255] {
-    static TABLE: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        let mut t = [0f32; 255];
-        for (i, slot) in t.iter_mut().enumerate() {
-            let v = i as u8 + 1;
-            // Non-negative floats order like their bits: bisect on the bits.
-            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
-            while lo < hi {
-                let mid = lo + (hi - lo) / 2;
-                if srgb_exact(f32::from_bits(mid)) >= v {
-                    hi = mid;
-                } else {
-                    lo = mid + 1;
-                }
+/// For each 8-bit value `v` in 1..=255, the bits of the smallest `c` in [0, 1] that
+/// [`srgb_exact`] maps to `v` or more. Encoding is then a table look-up, with exactly the
+/// results of the formula but no `powf` per channel. Written out rather than found at run
+/// time: the search ([`srgb_thresholds_by_bisection`], which a test compares with this
+/// table) and the cell table made from it took about 1.3M instructions at the start of
+/// every render, before its threads could begin.
+const SRGB_THRESHOLD_BITS: [u32; 255] = [
+    0x391f22b4, 0x39eeb40e, 0x3a46eb61, 0x3a8b3e5d, 0x3ab3070b, 0x3adacfb7, 0x3b014c32, 0x3b153089,
+    0x3b2914df, 0x3b3cf936, 0x3b50f2d1, 0x3b65fb9a, 0x3b7c3404, 0x3b89d060, 0x3b962333, 0x3ba314be,
+    0x3bb0a731, 0x3bbedcb6, 0x3bcdb76c, 0x3bdd3966, 0x3bed64ae, 0x3bfe3b44, 0x3c07df90, 0x3c10f919,
+    0x3c1a6b32, 0x3c2436c7, 0x3c2e5cc7, 0x3c38de19, 0x3c43bba3, 0x3c4ef646, 0x3c5a8ee2, 0x3c668654,
+    0x3c72dd73, 0x3c7f9512, 0x3c865703, 0x3c8d1490, 0x3c940396, 0x3c9b247c, 0x3ca277a8, 0x3ca9fd79,
+    0x3cb1b654, 0x3cb9a299, 0x3cc1c2a9, 0x3cca16e3, 0x3cd29fa4, 0x3cdb5d4d, 0x3ce45034, 0x3ced78b6,
+    0x3cf6d72f, 0x3d0035fc, 0x3d051bb6, 0x3d0a1cee, 0x3d0f39d1, 0x3d14728a, 0x3d19c745, 0x3d1f382b,
+    0x3d24c56a, 0x3d2a6f24, 0x3d303586, 0x3d3618b9, 0x3d3c18e6, 0x3d423634, 0x3d4870cb, 0x3d4ec8d3,
+    0x3d553e74, 0x3d5bd1d3, 0x3d628319, 0x3d69526a, 0x3d703fee, 0x3d774bce, 0x3d7e7627, 0x3d82df92,
+    0x3d869374, 0x3d8a56cc, 0x3d8e29ad, 0x3d920c28, 0x3d95fe50, 0x3d9a0036, 0x3d9e11ec, 0x3da23384,
+    0x3da66510, 0x3daaa6a0, 0x3daef847, 0x3db35a17, 0x3db7cc1d, 0x3dbc4e6c, 0x3dc0e116, 0x3dc5842a,
+    0x3dca37ba, 0x3dcefbd7, 0x3dd3d090, 0x3dd8b5f6, 0x3dddac19, 0x3de2b30a, 0x3de7cad9, 0x3decf395,
+    0x3df22d4f, 0x3df7781a, 0x3dfcd3fe, 0x3e012088, 0x3e03dfaf, 0x3e06a77c, 0x3e0977f7, 0x3e0c5127,
+    0x3e0f3314, 0x3e121dc6, 0x3e151144, 0x3e180d95, 0x3e1b12c2, 0x3e1e20d1, 0x3e2137cb, 0x3e2457b7,
+    0x3e27809a, 0x3e2ab27c, 0x3e2ded67, 0x3e313160, 0x3e347e6f, 0x3e37d49d, 0x3e3b33ed, 0x3e3e9c68,
+    0x3e420e14, 0x3e4588fa, 0x3e490d21, 0x3e4c9a8f, 0x3e50314b, 0x3e53d15c, 0x3e577ac9, 0x3e5b2d99,
+    0x3e5ee9d2, 0x3e62af7c, 0x3e667e9d, 0x3e6a5740, 0x3e6e3963, 0x3e722512, 0x3e761a53, 0x3e7a192d,
+    0x3e7e21a6, 0x3e8119e2, 0x3e8327c8, 0x3e853a87, 0x3e875222, 0x3e896e9e, 0x3e8b8ffc, 0x3e8db641,
+    0x3e8fe170, 0x3e92118b, 0x3e944696, 0x3e968094, 0x3e98bf89, 0x3e9b0377, 0x3e9d4c61, 0x3e9f9a4b,
+    0x3ea1ed38, 0x3ea4452a, 0x3ea6a225, 0x3ea9042d, 0x3eab6b43, 0x3eadd76b, 0x3eb048a9, 0x3eb2bf01,
+    0x3eb53a72, 0x3eb7bb01, 0x3eba40b2, 0x3ebccb86, 0x3ebf5b82, 0x3ec1f0a7, 0x3ec48afa, 0x3ec72a7d,
+    0x3ec9cf32, 0x3ecc791e, 0x3ecf2842, 0x3ed1dca2, 0x3ed49641, 0x3ed75521, 0x3eda1945, 0x3edce2b1,
+    0x3edfb167, 0x3ee2856a, 0x3ee55ebc, 0x3ee83d62, 0x3eeb215c, 0x3eee0aaf, 0x3ef0f95d, 0x3ef3ed69,
+    0x3ef6e6d6, 0x3ef9e5a6, 0x3efce9e0, 0x3efff37f, 0x3f018145, 0x3f030b82, 0x3f049878, 0x3f062827,
+    0x3f07ba92, 0x3f094fba, 0x3f0ae79f, 0x3f0c8244, 0x3f0e1faa, 0x3f0fbfd2, 0x3f1162be, 0x3f13086e,
+    0x3f14b0e4, 0x3f165c22, 0x3f180a29, 0x3f19baf9, 0x3f1b6e95, 0x3f1d24fe, 0x3f1ede35, 0x3f209a3b,
+    0x3f225912, 0x3f241abb, 0x3f25df37, 0x3f27a688, 0x3f2970ae, 0x3f2b3dac, 0x3f2d0d84, 0x3f2ee033,
+    0x3f30b5be, 0x3f328e25, 0x3f346969, 0x3f36478c, 0x3f38288f, 0x3f3a0c73, 0x3f3bf33a, 0x3f3ddce5,
+    0x3f3fc975, 0x3f41b8eb, 0x3f43ab48, 0x3f45a08f, 0x3f4798bf, 0x3f4993da, 0x3f4b91e2, 0x3f4d92d8,
+    0x3f4f96bd, 0x3f519d91, 0x3f53a758, 0x3f55b410, 0x3f57c3bd, 0x3f59d65e, 0x3f5bebf6, 0x3f5e0485,
+    0x3f60200d, 0x3f623e91, 0x3f64600b, 0x3f668486, 0x3f68abfa, 0x3f6ad671, 0x3f6d03e3, 0x3f6f345b,
+    0x3f7167d0, 0x3f739e4d, 0x3f75d7ca, 0x3f781452, 0x3f7a53db, 0x3f7c9671, 0x3f7edc0e,
+];
+
+/// The thresholds of [`SRGB_THRESHOLD_BITS`] found by bisection on the formula itself.
+#[cfg(test)]
+fn srgb_thresholds_by_bisection() -> [f32; 255] {
+    let mut t = [0f32; 255];
+    for (i, slot) in t.iter_mut().enumerate() {
+        let v = i as u8 + 1;
+        // Non-negative floats order like their bits: bisect on the bits.
+        let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if srgb_exact(f32::from_bits(mid)) >= v {
+                hi = mid;
+            } else {
+                lo = mid + 1;
             }
-            *slot = f32::from_bits(lo);
         }
-        t
-    })
+        *slot = f32::from_bits(lo);
+    }
+    t
 }
 
-/// [`srgb_thresholds`] with `+inf` after the last: `steps[v]` is where value `v` ends, for
-/// every `v` a `u8` can be, so the encoder's step needs no bounds check.
-fn srgb_steps() -> &'static [f32; 256] {
-    static TABLE: std::sync::OnceLock<[f32; 256]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        let mut s = [f32::INFINITY; 256];
-        s[..255].copy_from_slice(srgb_thresholds());
-        s
-    })
+/// The thresholds of [`SRGB_THRESHOLD_BITS`] as floats.
+#[cfg(test)]
+fn srgb_thresholds() -> [f32; 255] {
+    SRGB_THRESHOLD_BITS.map(f32::from_bits)
 }
+
+/// The thresholds with `+inf` after the last: `SRGB_STEPS[v]` is where value `v` ends, for
+/// every `v` a `u8` can be, so the encoder's step needs no bounds check.
+static SRGB_STEPS: [f32; 256] = {
+    let mut s = [f32::INFINITY; 256];
+    let mut i = 0;
+    while i < 255 {
+        s[i] = f32::from_bits(SRGB_THRESHOLD_BITS[i]);
+        i += 1;
+    }
+    s
+};
 
 /// Cells of the first guess of [`srgb_encode`] are runs of floats that share their bits
 /// above the lowest [`SRGB_CELL_SHIFT`]: the cell of a `c` in [0, 1] is `c.to_bits() >>
@@ -100,23 +145,27 @@ const SRGB_CELL_SHIFT: u32 = 16;
 const SRGB_CELLS: usize = (1.0f32.to_bits() >> SRGB_CELL_SHIFT) as usize + 1;
 
 /// The lowest float of cell `k`.
+#[cfg(test)]
 fn srgb_cell_start(k: usize) -> f32 {
     f32::from_bits((k as u32) << SRGB_CELL_SHIFT)
 }
 
-/// The lowest 8-bit value in each cell of [0, 1] (see [`SRGB_CELL_SHIFT`]).
-fn srgb_guesses() -> &'static [u8; SRGB_CELLS] {
-    static TABLE: std::sync::OnceLock<[u8; SRGB_CELLS]> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        let t = srgb_thresholds();
-        let mut g = [0u8; SRGB_CELLS];
-        for (k, slot) in g.iter_mut().enumerate() {
-            let c = srgb_cell_start(k);
-            *slot = t.partition_point(|&x| x <= c) as u8;
+/// The lowest 8-bit value in each cell of [0, 1] (see [`SRGB_CELL_SHIFT`]): the number of
+/// thresholds at or below the cell's first float, counted on the bits (non-negative floats
+/// order like their bits) when the program is compiled.
+static SRGB_GUESSES: [u8; SRGB_CELLS] = {
+    let mut g = [0u8; SRGB_CELLS];
+    let (mut k, mut below) = (0usize, 0usize);
+    while k < SRGB_CELLS {
+        let start = (k as u32) << SRGB_CELL_SHIFT;
+        while below < 255 && SRGB_THRESHOLD_BITS[below] <= start {
+            below += 1;
         }
-        g
-    })
-}
+        g[k] = below as u8;
+        k += 1;
+    }
+    g
+};
 
 /// [`srgb_exact`] of `c` in [0, 1], by table: a guess from the cell of `c`, then a step
 /// up for each threshold `c` reaches.
@@ -139,8 +188,8 @@ impl Encoder {
     pub fn new(transfer: Transfer) -> Self {
         Self {
             transfer,
-            steps: srgb_steps(),
-            guesses: srgb_guesses(),
+            steps: &SRGB_STEPS,
+            guesses: &SRGB_GUESSES,
         }
     }
 
@@ -195,7 +244,11 @@ impl RgbImage {
     /// If the encoder fails (`path` only names the file in the message).
     pub fn to_png(&self, path: &Path) -> Result<Vec<u8>, RenderError> {
         use image::ImageEncoder;
-        let mut out = Vec::new();
+        // Room for the largest stream the encoder writes (stored blocks, which it falls
+        // back to when compression would not pay), so the buffer never grows and copies;
+        // pages not written are never touched.
+        let raw = self.pixels.len() + self.height as usize;
+        let mut out = Vec::with_capacity(raw + raw / 16_384 * 5 + 1024);
         // Fast deflate (the `image` default) with the Sub filter on every row: against the
         // adaptive choice per row, 20-38 % less encoding time on the bench images for 3-7 %
         // more bytes (3 % fewer on many-spheres); README, "Performance", has the figures.
@@ -277,11 +330,37 @@ mod tests {
             let c = i as f32 / 100_000.0;
             assert_eq!(Transfer::Srgb.encode(c), srgb_exact(c), "c = {c}");
         }
-        for &t in srgb_thresholds() {
+        for t in srgb_thresholds() {
             assert_eq!(Transfer::Srgb.encode(t), srgb_exact(t));
             let below = f32::from_bits(t.to_bits() - 1);
             assert_eq!(Transfer::Srgb.encode(below), srgb_exact(below));
         }
+    }
+
+    #[test]
+    fn the_written_srgb_thresholds_are_the_formulas() {
+        let found = srgb_thresholds_by_bisection();
+        for (v, (&written, found)) in SRGB_THRESHOLD_BITS.iter().zip(found).enumerate() {
+            assert_eq!(
+                written,
+                found.to_bits(),
+                "value {}: write 0x{:08x}",
+                v + 1,
+                found.to_bits()
+            );
+        }
+        // The cell table counts the thresholds at or below each cell's start.
+        let t = srgb_thresholds();
+        for (k, &guess) in SRGB_GUESSES.iter().enumerate() {
+            let c = srgb_cell_start(k);
+            assert_eq!(
+                usize::from(guess),
+                t.partition_point(|&x| x <= c),
+                "cell {k}"
+            );
+        }
+        assert_eq!(SRGB_STEPS[..255], t);
+        assert_eq!(SRGB_STEPS[255], f32::INFINITY);
     }
 
     #[test]

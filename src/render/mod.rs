@@ -15,6 +15,7 @@ pub mod output;
 pub mod progress;
 pub mod region;
 pub mod sampler;
+pub mod schedule;
 pub(crate) mod stats;
 pub mod tile;
 pub(crate) mod tracer;
@@ -31,7 +32,6 @@ pub use tracer::{Tracer, secondary_origin};
 use crate::accel::{Accel, Scratch};
 use crate::geom::numerics::{Kernel, Numerics};
 use crate::scene::Scene;
-use rayon::prelude::*;
 
 /// The image a scene asks for.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,11 +126,7 @@ fn render_with<K: Kernel, E: effects::Effects>(
     options: &RenderOptions,
     region: Region,
 ) -> Result<Rendered, RenderError> {
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = options.threads {
-        builder = builder.num_threads(n);
-    }
-    let pool = builder.build().map_err(|e| RenderError::Threads {
+    let workers = schedule::Workers::new(options.threads).map_err(|e| RenderError::Threads {
         threads: options.threads.unwrap_or(0),
         message: e.to_string(),
     })?;
@@ -146,36 +142,53 @@ fn render_with<K: Kernel, E: effects::Effects>(
     } else {
         Vec::new()
     };
-    // Rows of linear colours to fill beside the pixel rows (empty ones when not kept).
-    let linear_rows: Vec<&mut [f32]> = if options.keep_linear {
-        linear.chunks_mut(row_bytes).collect()
-    } else {
-        (0..height).map(|_| <&mut [f32]>::default()).collect()
+    // One row: its pixels, and its linear colours beside them (an empty slice when not kept).
+    let trace_row = |py: usize, row: &mut [u8], linear_row: &mut [f32]| {
+        let mut counts = RayCounts::default();
+        let mut scratch = Scratch::default();
+        let py = y0 + py as u32;
+        for (i, (px, out)) in (x0..).zip(row.chunks_exact_mut(3)).enumerate() {
+            let c = tracer.pixel(px, py, &mut counts, &mut scratch);
+            out.copy_from_slice(&encoder.encode_rgb(c));
+            if let Some(l) = linear_row.get_mut(i * 3..i * 3 + 3) {
+                l.copy_from_slice(&c.to_array());
+            }
+        }
+        progress.row_done();
+        counts
     };
-    let counts = pool.install(|| {
-        pixels
-            .par_chunks_mut(row_bytes)
-            .zip(linear_rows)
-            .enumerate()
-            .map(|(py, (row, linear_row))| {
-                let mut counts = RayCounts::default();
-                let mut scratch = Scratch::default();
-                let py = y0 + py as u32;
-                for (i, (px, out)) in (x0..).zip(row.chunks_exact_mut(3)).enumerate() {
-                    let c = tracer.pixel(px, py, &mut counts, &mut scratch);
-                    out.copy_from_slice(&encoder.encode_rgb(c));
-                    if let Some(l) = linear_row.get_mut(i * 3..i * 3 + 3) {
-                        l.copy_from_slice(&c.to_array());
-                    }
-                }
-                progress.row_done();
-                counts
-            })
-            .reduce(RayCounts::default, |mut a, b| {
-                a += b;
-                a
-            })
+    // Blocks of whole rows, top to bottom, with their linear colours when kept.
+    let rows_per_block = schedule::block_rows(width);
+    let block_len = row_bytes * rows_per_block;
+    let mut linear_blocks = linear.chunks_mut(block_len);
+    let blocks = schedule::Queue::new(pixels.chunks_mut(block_len).enumerate().map(
+        move |(b, block)| {
+            (
+                b * rows_per_block,
+                block,
+                linear_blocks.next().unwrap_or_default(),
+            )
+        },
+    ));
+    let per_thread = workers.run(|| {
+        let mut counts = RayCounts::default();
+        while let Some((first_row, block, linear_block)) = blocks.next() {
+            for (j, row) in block.chunks_mut(row_bytes).enumerate() {
+                let linear_row = linear_block
+                    .get_mut(j * row_bytes..(j + 1) * row_bytes)
+                    .unwrap_or_default();
+                counts += trace_row(first_row + j, row, linear_row);
+            }
+        }
+        counts
     });
+    drop(blocks);
+    let counts = per_thread
+        .into_iter()
+        .fold(RayCounts::default(), |mut a, b| {
+            a += b;
+            a
+        });
     progress.finish();
     Ok(Rendered {
         image: RgbImage {

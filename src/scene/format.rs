@@ -713,35 +713,43 @@ pub fn names_of<T: serde::de::DeserializeOwned>() -> &'static [&'static str] {
     &[]
 }
 
-/// The fields whose value is a shader (a name or a definition: [`ShaderRef`]), in any item:
-/// read from the JSON Schema of the types, so a new shader-valued field needs no list.
+/// The fields whose value is a shader (a name or a definition: [`ShaderRef`]), in any item.
+/// Written out, not read from the JSON Schema of the types at every load (that took about
+/// 2.3M instructions, half a millisecond, on the main thread before any scene could be
+/// checked); a test reads them from the schema and names any field missing here.
+pub const SHADER_FIELDS: [&str; 4] = ["shader", "even", "odd", "inner"];
+
+/// [`SHADER_FIELDS`].
 #[must_use]
-pub fn shader_fields() -> &'static [String] {
-    static FIELDS: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
-    FIELDS.get_or_init(|| {
-        fn walk(v: &serde_json::Value, out: &mut Vec<String>) {
-            match v {
-                serde_json::Value::Object(map) => {
-                    if let Some(serde_json::Value::Object(props)) = map.get("properties") {
-                        for (name, p) in props {
-                            let is_ref =
-                                p.get("$ref").and_then(|r| r.as_str()) == Some("#/$defs/ShaderRef");
-                            if is_ref && !out.contains(name) {
-                                out.push(name.clone());
-                            }
+pub fn shader_fields() -> &'static [&'static str] {
+    &SHADER_FIELDS
+}
+
+/// The fields whose value is a [`ShaderRef`], read from the JSON Schema of the types.
+#[cfg(test)]
+fn shader_fields_in_schema() -> Vec<String> {
+    fn walk(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(map) => {
+                if let Some(serde_json::Value::Object(props)) = map.get("properties") {
+                    for (name, p) in props {
+                        let is_ref =
+                            p.get("$ref").and_then(|r| r.as_str()) == Some("#/$defs/ShaderRef");
+                        if is_ref && !out.contains(name) {
+                            out.push(name.clone());
                         }
                     }
-                    map.values().for_each(|v| walk(v, out));
                 }
-                serde_json::Value::Array(items) => items.iter().for_each(|v| walk(v, out)),
-                _ => {}
+                map.values().for_each(|v| walk(v, out));
             }
+            serde_json::Value::Array(items) => items.iter().for_each(|v| walk(v, out)),
+            _ => {}
         }
-        let schema = serde_json::to_value(schemars::schema_for!(SceneDef)).expect("a schema");
-        let mut out = Vec::new();
-        walk(&schema, &mut out);
-        out
-    })
+    }
+    let schema = serde_json::to_value(schemars::schema_for!(SceneDef)).expect("a schema");
+    let mut out = Vec::new();
+    walk(&schema, &mut out);
+    out
 }
 
 pub use super::schema::json_schema;
@@ -776,7 +784,24 @@ mod tests {
         assert!(names_of::<ObjectDef>().contains(&"PlaneThrough"));
         assert_eq!(names_of::<LightDef>(), ["Point", "Sphere", "Rect"]);
         let mut fields = shader_fields().to_vec();
-        fields.sort();
+        fields.sort_unstable();
         assert_eq!(fields, ["even", "inner", "odd", "shader"]);
+    }
+
+    #[test]
+    fn the_shader_fields_are_those_of_the_schema() {
+        let in_schema = shader_fields_in_schema();
+        for field in &in_schema {
+            assert!(
+                shader_fields().contains(&field.as_str()),
+                "`{field}` holds a ShaderRef in the schema: add it to SHADER_FIELDS"
+            );
+        }
+        for field in shader_fields() {
+            assert!(
+                in_schema.iter().any(|f| f == field),
+                "`{field}` is in SHADER_FIELDS but holds no ShaderRef in the schema"
+            );
+        }
     }
 }

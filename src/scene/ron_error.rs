@@ -715,7 +715,7 @@ fn shader_ref_problem(source: &SourceText, outline: &Outline, pos: usize) -> Dia
     // The innermost value of a shader field (or an item of a sphere list's `shaders`).
     let at = chain.iter().enumerate().rev().find(|(i, (name, _))| {
         name.as_deref()
-            .is_some_and(|n| shader_fields().iter().any(|f| f == n))
+            .is_some_and(|n| shader_fields().contains(&n))
             || (*i >= 1
                 && chain[i - 1].0.as_deref() == Some("shaders")
                 && matches!(chain[i - 1].1.kind, NodeKind::List(_)))

@@ -57,7 +57,7 @@ fn walk(
             let spheres = node.name(source.text()) == Some("Spheres");
             for f in fields {
                 let p = path.field(&f.name);
-                if shader_fields().contains(&f.name) {
+                if shader_fields().contains(&f.name.as_str()) {
                     check(&f.value, &p, source, out);
                 }
                 walk(&f.value, &p, source, spheres && f.name == "shaders", out);
