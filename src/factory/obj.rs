@@ -138,8 +138,11 @@ fn read(path: &Path, as_written: Option<&str>) -> Result<Vec<u8>, Diagnostic> {
     })
 }
 
-/// Files smaller than this are parsed on one thread (splitting costs more than it saves).
-const PARALLEL_BYTES: usize = 1 << 20;
+/// Files smaller than this are parsed on one thread (splitting costs more than it saves:
+/// a trip through the pool and the runs' results joined, tens of microseconds, against
+/// about 3M instructions, most of a millisecond, for 64 KiB of lines; the bench bunny's
+/// 110 KB took 5.6M on one thread before this was lowered from 1 MiB).
+const PARALLEL_BYTES: usize = 1 << 16;
 
 /// Parses OBJ `bytes` read from `path` into a mesh, with the default settings.
 ///
@@ -1114,6 +1117,39 @@ mod tests {
 
     fn tobj_triangles(text: &str, scale: f32, offset: Vec3) -> Vec<Triangle> {
         tobj_read(text, scale, offset).0
+    }
+
+    #[test]
+    fn a_file_read_in_runs_of_lines_on_every_core_reads_as_tobj_reads_it() {
+        // Over PARALLEL_BYTES, so it is cut into runs of lines, and relative indices
+        // reach back across the cuts.
+        let side = 60usize;
+        let mut lines = vec!["# a grid".to_owned()];
+        for j in 0..side {
+            for i in 0..side {
+                let z = ((i * 7 + j * 3) % 11) as f32 * 0.1;
+                lines.push(format!("v {} {} {z}", i as f32 * 0.5, j as f32 * 0.25));
+            }
+        }
+        let n = (side * side) as i64;
+        for j in 0..side - 1 {
+            for i in 0..side - 1 {
+                let a = (j * side + i + 1) as i64;
+                let (b, c) = (a + 1, a + side as i64);
+                if (i + j) % 2 == 0 {
+                    lines.push(format!("f {a} {b} {} {c}", c + 1));
+                } else {
+                    lines.push(format!("f {} {} {}", a - n - 1, b - n - 1, c - n - 1));
+                }
+            }
+        }
+        let text = lines.join("\n") + "\n";
+        assert!(text.len() > PARALLEL_BYTES, "{} bytes", text.len());
+        let offset = Vec3::new(1.0, -2.0, 0.5);
+        let ours = parse_str(&text, 1.5, offset).unwrap();
+        assert_eq!(ours.mesh.triangles, tobj_triangles(&text, 1.5, offset));
+        // 1,741 quads of two triangles and 1,740 triangles.
+        assert_eq!(ours.mesh.triangles.len(), 2 * 1741 + 1740);
     }
 
     proptest::proptest! {

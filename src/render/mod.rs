@@ -182,7 +182,6 @@ fn render_with<K: Kernel, E: effects::Effects>(
         }
         counts
     });
-    drop(blocks);
     let counts = per_thread
         .into_iter()
         .fold(RayCounts::default(), |mut a, b| {
