@@ -142,20 +142,22 @@ fn render_with<K: Kernel, E: effects::Effects>(
     } else {
         Vec::new()
     };
-    // One row: its pixels, and its linear colours beside them (an empty slice when not kept).
-    let trace_row = |py: usize, row: &mut [u8], linear_row: &mut [f32]| {
-        let mut counts = RayCounts::default();
-        let mut scratch = Scratch::default();
+    // One row: its pixels, and its linear colours beside them (an empty slice when not
+    // kept), counted into the thread's `counts` with the thread's traversal stacks.
+    let trace_row = |py: usize,
+                     row: &mut [u8],
+                     linear_row: &mut [f32],
+                     counts: &mut RayCounts,
+                     scratch: &mut Scratch| {
         let py = y0 + py as u32;
         for (i, (px, out)) in (x0..).zip(row.chunks_exact_mut(3)).enumerate() {
-            let c = tracer.pixel(px, py, &mut counts, &mut scratch);
+            let c = tracer.pixel(px, py, counts, scratch);
             out.copy_from_slice(&encoder.encode_rgb(c));
             if let Some(l) = linear_row.get_mut(i * 3..i * 3 + 3) {
                 l.copy_from_slice(&c.to_array());
             }
         }
         progress.row_done();
-        counts
     };
     // Blocks of whole rows, top to bottom, with their linear colours when kept.
     let rows_per_block = schedule::block_rows(width);
@@ -170,14 +172,17 @@ fn render_with<K: Kernel, E: effects::Effects>(
             )
         },
     ));
+    // Each thread's stacks (two of them boxed) are made once, not once a row: what a walk
+    // leaves in them never changes what the next finds (accel::Scratch).
     let per_thread = workers.run(|| {
         let mut counts = RayCounts::default();
+        let mut scratch = Scratch::default();
         while let Some((first_row, block, linear_block)) = blocks.next() {
             for (j, row) in block.chunks_mut(row_bytes).enumerate() {
                 let linear_row = linear_block
                     .get_mut(j * row_bytes..(j + 1) * row_bytes)
                     .unwrap_or_default();
-                counts += trace_row(first_row + j, row, linear_row);
+                trace_row(first_row + j, row, linear_row, &mut counts, &mut scratch);
             }
         }
         counts

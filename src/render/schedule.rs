@@ -50,6 +50,10 @@ impl Workers {
     /// # Errors
     /// If a pool of another size is needed and cannot be started.
     pub fn new(threads: Option<usize>) -> Result<Self, rayon::ThreadPoolBuildError> {
+        if threads == Some(1) {
+            // Without asking rayon for its count, which would start its global pool.
+            return Ok(Workers::Caller);
+        }
         let current = rayon::current_num_threads();
         let wanted = threads.filter(|&n| n > 0).unwrap_or(current);
         if wanted <= 1 {
