@@ -160,29 +160,31 @@ fn render_with<K: Kernel, E: effects::Effects>(
         progress.row_done();
     };
     // Blocks of whole rows, top to bottom, with their linear colours when kept.
-    let rows_per_block = schedule::block_rows(width);
-    let block_len = row_bytes * rows_per_block;
-    let mut linear_blocks = linear.chunks_mut(block_len);
-    let blocks = schedule::Queue::new(pixels.chunks_mut(block_len).enumerate().map(
-        move |(b, block)| {
-            (
-                b * rows_per_block,
-                block,
-                linear_blocks.next().unwrap_or_default(),
-            )
-        },
-    ));
+    let rows = schedule::Rows::new(
+        &mut pixels,
+        &mut linear,
+        row_bytes,
+        schedule::block_rows(width),
+        workers.count(),
+    );
     // Each thread's stacks (two of them boxed) are made once, not once a row: what a walk
     // leaves in them never changes what the next finds (accel::Scratch).
     let per_thread = workers.run(|| {
         let mut counts = RayCounts::default();
         let mut scratch = Scratch::default();
-        while let Some((first_row, block, linear_block)) = blocks.next() {
-            for (j, row) in block.chunks_mut(row_bytes).enumerate() {
-                let linear_row = linear_block
+        while let Some(block) = rows.next() {
+            for (j, row) in block.pixels.chunks_mut(row_bytes).enumerate() {
+                let linear_row = block
+                    .linear
                     .get_mut(j * row_bytes..(j + 1) * row_bytes)
                     .unwrap_or_default();
-                trace_row(first_row + j, row, linear_row, &mut counts, &mut scratch);
+                trace_row(
+                    block.first_row + j,
+                    row,
+                    linear_row,
+                    &mut counts,
+                    &mut scratch,
+                );
             }
         }
         counts

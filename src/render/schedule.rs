@@ -2,14 +2,17 @@
 //!
 //! The calling thread works too: it and `threads - 1` jobs on a rayon pool each run the
 //! same loop, taking the next block of rows from one shared queue, top to bottom, until
-//! none is left (the scheme of the Embree tracer of the peer benchmark, with blocks of one
-//! row where a row has enough pixels). So no thread waits while another has more than one
-//! block to go, and the last block is all a thread can be left waiting for (the rayon
-//! iterator this replaced handed each thread runs of up to a quarter of the image that
-//! could not be split once begun). The pool is the one the caller is in (rayon's global
-//! pool outside any) when it has the threads asked for, so a render on every core starts
-//! and stops no threads: the global pool's threads, already running after the scene's
-//! load and build, are reused. Only another count builds a pool, of `threads - 1`.
+//! none is left (the scheme of the Embree tracer of the peer benchmark). Blocks shrink as
+//! the image is used up ("guided" scheduling): each is a share of the rows left, down to
+//! one row (or a few, where a row has few pixels), so a thread traces long runs of
+//! neighbouring rows while there is much to do and no thread waits at the end for more
+//! than a row or two of another's. The rayon iterator this replaced handed each thread
+//! runs of up to a quarter of the image that could not be split once begun, so one thread
+//! could be left with a band of the bunny while the other had nothing. The pool is the
+//! one the caller is in (rayon's global pool outside any) when it has the threads asked
+//! for, so a render on every core starts and stops no threads: the global pool's threads,
+//! already running after the scene's load and build, are reused. Only another count
+//! builds a pool, of `threads - 1`.
 //!
 //! Which thread traces a row never changes its pixels (each pixel is a pure function of
 //! the scene and its coordinates), and ray counts are sums of integers, so the bytes are
@@ -22,7 +25,10 @@ use std::sync::{Mutex, PoisonError};
 /// tracing it.
 pub const MIN_BLOCK_PIXELS: u32 = 512;
 
-/// Rows in a block of an image `width` pixels wide ([`MIN_BLOCK_PIXELS`]).
+/// A block is at most the rows left divided by this many times the threads.
+pub const SHARES_PER_THREAD: usize = 4;
+
+/// The fewest rows in a block of an image `width` pixels wide ([`MIN_BLOCK_PIXELS`]).
 #[must_use]
 pub fn block_rows(width: u32) -> usize {
     MIN_BLOCK_PIXELS.div_ceil(width.max(1)) as usize
@@ -122,27 +128,73 @@ fn spawn_all<'s, R: Send + 's>(
     keep(work());
 }
 
-/// Items handed out one at a time to whichever thread asks next, in the order the
-/// iterator gives them.
+/// A block of rows taken from [`Rows`]: its first row (counted from the top of the
+/// buffer) and its pixels and linear colours (empty when they are not kept).
 #[derive(Debug)]
-pub struct Queue<I> {
-    items: Mutex<I>,
+pub struct Block<'a> {
+    /// The block's first row.
+    pub first_row: usize,
+    /// `rows * row_bytes` bytes.
+    pub pixels: &'a mut [u8],
+    /// The rows' linear colours, or an empty slice.
+    pub linear: &'a mut [f32],
 }
 
-impl<I: Iterator> Queue<I> {
-    /// A queue of `items`.
-    pub fn new(items: I) -> Self {
+/// The rows of an image not yet taken, handed out from the top in blocks that shrink as
+/// they run out (see the module's notes).
+#[derive(Debug)]
+pub struct Rows<'a> {
+    left: Mutex<Block<'a>>,
+    row_bytes: usize,
+    min_rows: usize,
+    shares: usize,
+}
+
+impl<'a> Rows<'a> {
+    /// The rows of `pixels` (`row_bytes` a row) and of `linear` beside them (the same
+    /// length, or empty), for `threads` threads, at least `min_rows` a block.
+    pub fn new(
+        pixels: &'a mut [u8],
+        linear: &'a mut [f32],
+        row_bytes: usize,
+        min_rows: usize,
+        threads: usize,
+    ) -> Self {
         Self {
-            items: Mutex::new(items),
+            left: Mutex::new(Block {
+                first_row: 0,
+                pixels,
+                linear,
+            }),
+            row_bytes,
+            min_rows: min_rows.max(1),
+            shares: SHARES_PER_THREAD * threads.max(1),
         }
     }
 
-    /// The next item, or `None` when all are taken.
-    pub fn next(&self) -> Option<I::Item> {
-        self.items
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .next()
+    /// The next block, or `None` when every row is taken.
+    pub fn next(&self) -> Option<Block<'a>> {
+        let mut left = self.left.lock().unwrap_or_else(PoisonError::into_inner);
+        let rows_left = left.pixels.len().checked_div(self.row_bytes)?;
+        if rows_left == 0 {
+            return None;
+        }
+        let rows = rows_left
+            .div_ceil(self.shares)
+            .max(self.min_rows)
+            .min(rows_left);
+        let (pixels, rest) = std::mem::take(&mut left.pixels).split_at_mut(rows * self.row_bytes);
+        left.pixels = rest;
+        let linear_len = (rows * self.row_bytes).min(left.linear.len());
+        let (linear, rest) = std::mem::take(&mut left.linear).split_at_mut(linear_len);
+        left.linear = rest;
+        let first_row = left.first_row;
+        left.first_row += rows;
+        Some(Block {
+            first_row,
+            pixels,
+            linear,
+        })
     }
 }
 
@@ -200,21 +252,62 @@ mod tests {
     }
 
     #[test]
-    fn every_item_is_taken_once_whatever_the_threads() {
-        for threads in [1, 2, 4] {
-            let queue = Queue::new(0..1000usize);
+    fn every_row_is_taken_once_whatever_the_threads() {
+        for (threads, width, height, min_rows) in [
+            (1, 10, 1000, 1),
+            (2, 10, 1000, 1),
+            (4, 7, 333, 3),
+            (3, 5, 1, 1),
+            (2, 4, 0, 1),
+        ] {
+            let row_bytes = width * 3;
+            let mut pixels = vec![0u8; row_bytes * height];
+            let mut linear = vec![0f32; row_bytes * height];
+            let rows = Rows::new(&mut pixels, &mut linear, row_bytes, min_rows, threads);
             let workers = Workers::new(Some(threads)).unwrap();
             let taken = workers.run(|| {
                 let mut mine = Vec::new();
-                while let Some(i) = queue.next() {
-                    mine.push(i);
+                while let Some(block) = rows.next() {
+                    let n = block.pixels.len() / row_bytes;
+                    assert_eq!(block.pixels.len(), n * row_bytes);
+                    assert_eq!(block.linear.len(), block.pixels.len());
+                    assert!(n >= min_rows.min(height - block.first_row));
+                    for (j, row) in block.pixels.chunks_mut(row_bytes).enumerate() {
+                        row.fill((block.first_row + j) as u8);
+                    }
+                    block.linear.fill(block.first_row as f32);
+                    mine.extend(block.first_row..block.first_row + n);
                 }
                 mine
             });
             let mut all: Vec<usize> = taken.into_iter().flatten().collect();
             all.sort_unstable();
-            assert_eq!(all, (0..1000).collect::<Vec<_>>(), "{threads} threads");
+            assert_eq!(all, (0..height).collect::<Vec<_>>(), "{threads} threads");
+            for (y, row) in pixels.chunks(row_bytes).enumerate() {
+                assert!(row.iter().all(|&b| b == y as u8), "row {y}");
+            }
         }
+    }
+
+    #[test]
+    fn blocks_shrink_to_the_fewest_rows_and_linear_may_be_empty() {
+        let row_bytes = 3 * 1024;
+        let mut pixels = vec![0u8; row_bytes * 768];
+        let rows = Rows::new(&mut pixels, &mut [], row_bytes, 1, 2);
+        let mut sizes = Vec::new();
+        while let Some(block) = rows.next() {
+            assert!(block.linear.is_empty());
+            sizes.push(block.pixels.len() / row_bytes);
+        }
+        assert_eq!(sizes[0], 96, "an eighth of 768 rows first");
+        assert!(sizes.windows(2).all(|w| w[1] <= w[0]), "{sizes:?}");
+        assert_eq!(sizes.iter().sum::<usize>(), 768);
+        // Once fewer rows are left than there are shares, a block is one row.
+        assert_eq!(
+            sizes.iter().rev().take(7).copied().collect::<Vec<_>>(),
+            [1; 7]
+        );
+        assert_eq!(sizes.len(), 39);
     }
 
     #[test]
