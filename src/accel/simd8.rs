@@ -597,6 +597,107 @@ pub(super) fn intersect_packs<K: Kernel, L: NearestPacks>(
     intersect_packs_sse::<K, L>(bvh, q, stack, root, t_min, t_max, make)
 }
 
+/// [`intersect_packs_avx2`] of two rays, their walks interleaved in one loop
+/// ([`Bvh8::walk_entries_pair`]), each with its own stack, query and leaf tests (made
+/// here, in the body compiled for AVX2, as the single walk makes them).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn intersect_packs_pair_avx2<K: Kernel, L: NearestPacks>(
+    bvh: &Bvh8,
+    q: [&RayQuery; 2],
+    stacks: [&mut Stack; 2],
+    root: u32,
+    t_min: [f32; 2],
+    t_max: [f32; 2],
+    make_a: impl FnOnce() -> L,
+    make_b: impl FnOnce() -> L,
+) -> [L::Found; 2] {
+    let (qa, qb) = (Query8::new::<K>(q[0]), Query8::new::<K>(q[1]));
+    let (mut la, mut lb) = (make_a(), make_b());
+    let [sa, sb] = stacks;
+    let Stack {
+        entries: ea,
+        frame: fa,
+        ..
+    } = sa;
+    let Stack {
+        entries: eb,
+        frame: fb,
+        ..
+    } = sb;
+    let qs = [&qa, &qb];
+    // Nearly every pair needs no NaN repair: its walk has it compiled out; a pair with a
+    // ray that needs it takes the test that chooses at each node (the same lanes).
+    if qa.fix_nan || qb.fix_nan {
+        bvh.walk_entries_pair::<Avx2>(
+            qs,
+            [ea, eb],
+            root,
+            t_min,
+            t_max,
+            |f, c, t| la.nearest::<Avx2>(fa, f, c, t),
+            |f, c, t| lb.nearest::<Avx2>(fb, f, c, t),
+        );
+    } else {
+        bvh.walk_entries_pair::<Avx2Fixed<false>>(
+            qs,
+            [ea, eb],
+            root,
+            t_min,
+            t_max,
+            |f, c, t| la.nearest::<Avx2>(fa, f, c, t),
+            |f, c, t| lb.nearest::<Avx2>(fb, f, c, t),
+        );
+    }
+    [la.found(), lb.found()]
+}
+
+/// [`intersect_packs`] of two rays, their walks interleaved (AVX2 only: the caller,
+/// [`Bvh8::intersect_packs_pair`], checks `bvh`'s AVX2 flag and otherwise walks each ray
+/// alone).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn intersect_packs_pair<K: Kernel, L: NearestPacks>(
+    bvh: &Bvh8,
+    q: [&RayQuery; 2],
+    stacks: [&mut Stack; 2],
+    root: u32,
+    t_min: [f32; 2],
+    t_max: [f32; 2],
+    make_a: impl FnOnce() -> L,
+    make_b: impl FnOnce() -> L,
+) -> [L::Found; 2] {
+    assert!(bvh.has_avx2(), "the interleaved walk is compiled for AVX2 only");
+    // SAFETY: `bvh`'s AVX2 flag is `has_avx2()` of this processor, recorded when it was
+    // built, and was just checked.
+    unsafe {
+        intersect_packs_pair_avx2::<K, L>(bvh, q, stacks, root, t_min, t_max, make_a, make_b)
+    }
+}
+
+/// [`intersect_packs`] of two rays where there is no AVX2 code: each walked alone.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn intersect_packs_pair<K: Kernel, L: NearestPacks>(
+    bvh: &Bvh8,
+    q: [&RayQuery; 2],
+    stacks: [&mut Stack; 2],
+    root: u32,
+    t_min: [f32; 2],
+    t_max: [f32; 2],
+    make_a: impl FnOnce() -> L,
+    make_b: impl FnOnce() -> L,
+) -> [L::Found; 2] {
+    let [sa, sb] = stacks;
+    [
+        intersect_packs::<K, L>(bvh, false, q[0], sa, root, t_min[0], t_max[0], make_a),
+        intersect_packs::<K, L>(bvh, false, q[1], sb, root, t_min[1], t_max[1], make_b),
+    ]
+}
+
 /// As [`intersect_packs_avx2`], the ray's eight-wide form and the leaf tests are made
 /// here, inside the body compiled for AVX2, from the query.
 #[cfg(target_arch = "x86_64")]

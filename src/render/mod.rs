@@ -161,13 +161,7 @@ fn render_with<K: Kernel, E: effects::Effects>(
                 let mut counts = RayCounts::default();
                 let mut scratch = Scratch::default();
                 let py = y0 + py as u32;
-                for (i, (px, out)) in (x0..).zip(row.chunks_exact_mut(3)).enumerate() {
-                    let c = tracer.pixel(px, py, &mut counts, &mut scratch);
-                    out.copy_from_slice(&encoder.encode_rgb(c));
-                    if let Some(l) = linear_row.get_mut(i * 3..i * 3 + 3) {
-                        l.copy_from_slice(&c.to_array());
-                    }
-                }
+                tracer.row(py, x0, &encoder, row, linear_row, &mut counts, &mut scratch);
                 progress.row_done();
                 counts
             })

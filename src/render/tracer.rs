@@ -20,7 +20,7 @@
 use super::effects::{All, Effects, PlannedKernel};
 use super::sampler::Sampler;
 use super::stats::RayCounts;
-use crate::accel::{Accel, Scratch};
+use crate::accel::{Accel, PairScratch, Scratch};
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::{EPS, offset_ray_origin};
 use crate::geom::{Intersection, Ray, Shading, Shape, SurfaceHit};
@@ -176,6 +176,114 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             }
         }
         sum / self.sampler.per_pixel() as f32
+    }
+
+    /// The pixels of row `py` from column `x0` on, one a pixel of `row` (three bytes,
+    /// `encoder`'s) and, when `linear` is not empty, of `linear` (three f32): each the
+    /// colour [`Self::pixel`] gives it. With one fixed sample per pixel, the pixels whose
+    /// camera rays may reach a bounded object are traced two at a time
+    /// ([`Self::pixel_pair`]), where the scene's structure interleaves two rays' walks
+    /// ([`Accel::pairs`]).
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn row(
+        &self,
+        py: u32,
+        x0: u32,
+        encoder: &super::image::Encoder,
+        row: &mut [u8],
+        linear: &mut [f32],
+        counts: &mut RayCounts,
+        scratch: &mut Scratch,
+    ) {
+        let width = (row.len() / 3) as u32;
+        let mut put = |i: u32, c: Vec3| {
+            let i = i as usize * 3;
+            row[i..i + 3].copy_from_slice(&encoder.encode_rgb(c));
+            if let Some(l) = linear.get_mut(i..i + 3) {
+                l.copy_from_slice(&c.to_array());
+            }
+        };
+        let mut i = 0;
+        if self.pairs() {
+            let mut second = PairScratch::default();
+            while i + 1 < width {
+                let px = x0 + i;
+                if self.cull.camera.reaches(px, py) && self.cull.camera.reaches(px + 1, py) {
+                    let [a, b] = self.pixel_pair(px, py, counts, scratch, &mut second);
+                    put(i, a);
+                    put(i + 1, b);
+                } else {
+                    put(i, self.pixel(px, py, counts, scratch));
+                    put(i + 1, self.pixel(px + 1, py, counts, scratch));
+                }
+                i += 2;
+            }
+        }
+        for i in i..width {
+            put(i, self.pixel(x0 + i, py, counts, scratch));
+        }
+    }
+
+    /// Whether [`Self::row`] traces pixels two at a time: one fixed sample per pixel (the
+    /// film tables), no refractive sphere around the eye, and a scene whose structure
+    /// interleaves two rays' walks.
+    #[inline]
+    fn pairs(&self) -> bool {
+        !self.film_columns.is_empty()
+            && self.adaptive.is_none()
+            && self.eye_inside.is_none()
+            && self.accel.pairs::<PlannedKernel<K, E>>()
+    }
+
+    /// [`Self::pixel`] of pixels `(px, py)` and `(px + 1, py)`, with one fixed sample per
+    /// pixel, both of whose camera rays may reach a bounded object and the eye inside no
+    /// refractive sphere ([`Self::pairs`]): the two camera rays' nearest hits found at
+    /// once ([`Accel::intersect_pair`], each the hit [`Self::nearest`] finds), then each
+    /// shaded as [`Self::trace_camera`] shades it, the first first. The same colours, bit
+    /// for bit, and the same ray counts.
+    #[inline]
+    fn pixel_pair(
+        &self,
+        px: u32,
+        py: u32,
+        counts: &mut RayCounts,
+        scratch: &mut Scratch,
+        second: &mut PairScratch,
+    ) -> [Vec3; 2] {
+        debug_assert!(self.eye_inside.is_none() && self.adaptive.is_none());
+        let row = self.film_rows[py as usize];
+        let camera = &self.scene.camera;
+        let rays = [
+            camera.ray_through(self.film_columns[px as usize], row),
+            camera.ray_through(self.film_columns[px as usize + 1], row),
+        ];
+        counts.primary += 2;
+        let hits = self.accel.intersect_pair::<PlannedKernel<K, E>>(
+            &self.scene.objects,
+            [&rays[0], &rays[1]],
+            T_MIN_PRIMARY,
+            f32::INFINITY,
+            scratch,
+            second,
+        );
+        let state = RayState {
+            generation: 0,
+            inside: None,
+        };
+        let mut colour = |hit: Option<Intersection>, ray: &Ray| {
+            let c = match hit {
+                Some(isect) => {
+                    counts.primary_hits += 1;
+                    self.shade(&isect, ray, state, counts, scratch)
+                }
+                None => self.scene.background,
+            };
+            // The loop's sum and mean of one sample, as in `Self::pixel`.
+            (Vec3::ZERO + c.to_vec()) / 1.0
+        };
+        let a = colour(hits[0], &rays[0]);
+        [a, colour(hits[1], &rays[1])]
     }
 
     /// The colour seen along a camera ray.
