@@ -117,30 +117,6 @@ pub struct Stack {
 /// [`Stack::blocker`] when nothing is remembered.
 pub(super) const NO_BLOCKER: u32 = u32::MAX;
 
-/// Where one ray's nearest-first walk is, for a walk run a step at a time beside another
-/// ([`Bvh8::walk_entries_pair`]): the locals of [`Bvh8::walk_entries`]'s loop.
-#[derive(Debug, Clone, Copy)]
-struct WalkState {
-    /// The entries on the ray's stack.
-    top: usize,
-    /// The inner node to test next.
-    child: u32,
-    /// The nearest hit's distance so far.
-    t_max: f32,
-}
-
-impl WalkState {
-    /// A walk about to visit inner node `root`.
-    #[inline(always)]
-    fn at(root: u32, t_max: f32) -> Self {
-        Self {
-            top: 0,
-            child: root,
-            t_max,
-        }
-    }
-}
-
 impl Default for Stack {
     fn default() -> Self {
         Self {
@@ -330,32 +306,6 @@ impl Bvh8 {
         simd8::intersect_packs::<K, L>(self, self.avx2, q, stack, root, t_min, t_max, make)
     }
 
-    /// [`Self::intersect_packs`] of two rays at once, their walks interleaved
-    /// ([`Self::walk_entries_pair`]), each with its own stack: what each ray's own
-    /// [`Self::intersect_packs`] finds, bit for bit. A tree that is one leaf or none, and
-    /// a processor without AVX2, take the two single walks.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn intersect_packs_pair<K: Kernel, L: NearestPacks>(
-        &self,
-        q: [&RayQuery; 2],
-        stacks: [&mut Stack; 2],
-        t_min: [f32; 2],
-        t_max: [f32; 2],
-        make_a: impl FnOnce() -> L,
-        make_b: impl FnOnce() -> L,
-    ) -> [L::Found; 2] {
-        let (root, root_count) = self.root;
-        let [sa, sb] = stacks;
-        if root_count != 0 || !self.avx2 {
-            return [
-                self.intersect_packs::<K, L>(q[0], sa, t_min[0], t_max[0], make_a),
-                self.intersect_packs::<K, L>(q[1], sb, t_min[1], t_max[1], make_b),
-            ];
-        }
-        simd8::intersect_packs_pair::<K, L>(self, q, [sa, sb], root, t_min, t_max, make_a, make_b)
-    }
-
     /// [`Self::intersect_packs`] for a tree that is one leaf, the root (a mesh of a few
     /// triangles): its box, then its packs. Out of line: few meshes are one leaf.
     #[inline(never)]
@@ -410,12 +360,6 @@ impl Bvh8 {
         count: u32,
     ) -> bool {
         simd8::any_packs(self.avx2, leaves, first, count)
-    }
-
-    /// Whether the walks of this tree use AVX2 ([`simd8::has_avx2`] when it was built).
-    #[must_use]
-    pub(super) fn has_avx2(&self) -> bool {
-        self.avx2
     }
 
     /// The box of the whole tree.
@@ -547,120 +491,6 @@ impl Bvh8 {
                 }
                 (child, count) = (e.child, e.count);
                 break;
-            }
-        }
-    }
-
-    /// Two rays' nearest-first walks ([`Self::walk_entries`]) interleaved in one loop.
-    /// Each turn tests the inner node each ray is at, both tests first (independent
-    /// loads and arithmetic the processor runs side by side), and only then follows each
-    /// ray's result: its entered children onto its stack or straight on, and the leaves
-    /// it comes to tested in turn, until it is at its next inner node. A walk is a chain
-    /// of dependent loads and branches (a node's test decides the next node); with both
-    /// rays' tests issued before either's branches, a mispredicted branch of one does not
-    /// hold up the other's test, and the two chains overlap. Each ray has its own stack,
-    /// `t_max`, query and leaf test, and visits exactly the nodes and leaves, in exactly
-    /// the order, that its own walk visits: the same hits, ties and bits. Once one walk
-    /// is done the other goes on alone. Returns the two final `t_max`.
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn walk_entries_pair<T: BoxTest>(
-        &self,
-        q8: [&Query8; 2],
-        entries: [&mut [Entry; STACK_SIZE]; 2],
-        root: u32,
-        t_min: [f32; 2],
-        t_max: [f32; 2],
-        mut leaf_a: impl FnMut(u32, u32, f32) -> Option<f32>,
-        mut leaf_b: impl FnMut(u32, u32, f32) -> Option<f32>,
-    ) -> [f32; 2] {
-        let [ea, eb] = entries;
-        let mut a = WalkState::at(root, t_max[0]);
-        let mut b = WalkState::at(root, t_max[1]);
-        let (mut live_a, mut live_b) = (true, true);
-        // One call site of each ray's leaf test (see `walk_entries`): once one walk is
-        // done, its branches are skipped and the other goes on alone.
-        while live_a || live_b {
-            let mut ta = ([0.0; 8], 0);
-            let mut tb = ([0.0; 8], 0);
-            let na = &self.nodes[a.child as usize];
-            let nb = &self.nodes[b.child as usize];
-            if live_a {
-                ta = T::test(na, q8[0], t_min[0], a.t_max);
-            }
-            if live_b {
-                tb = T::test(nb, q8[1], t_min[1], b.t_max);
-            }
-            if live_a {
-                live_a = Self::advance(na, ta, ea, &mut a, &mut leaf_a);
-            }
-            if live_b {
-                live_b = Self::advance(nb, tb, eb, &mut b, &mut leaf_b);
-            }
-        }
-        [a.t_max, b.t_max]
-    }
-
-    /// What [`Self::walk_entries`] does with the test `(t0, mask)` of inner node `n` for
-    /// the walk in state `s`: the entered children onto the stack, sorted (or, one
-    /// entered, straight on to it), then each child in turn, nearest first, that the ray
-    /// may still reach: a leaf tested by `leaf` (which may shorten `t_max`), until an
-    /// inner node, where the walk stops (`s.child`). Whether the walk goes on.
-    #[inline(always)]
-    fn advance(
-        n: &Node8,
-        (t0, mut mask): ([f32; 8], u32),
-        entries: &mut [Entry; STACK_SIZE],
-        s: &mut WalkState,
-        leaf: &mut impl FnMut(u32, u32, f32) -> Option<f32>,
-    ) -> bool {
-        let mut next = None;
-        if mask & mask.wrapping_sub(1) == 0 {
-            if mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                next = Some((n.child[lane], n.count[lane]));
-            }
-        } else {
-            let base = s.top;
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                debug_assert!(n.count[lane] != EMPTY);
-                let e = Entry {
-                    child: n.child[lane],
-                    count: n.count[lane],
-                    t: t0[lane],
-                };
-                let mut j = s.top;
-                while j > base && entries[j - 1].t <= e.t {
-                    entries[j] = entries[j - 1];
-                    j -= 1;
-                }
-                entries[j] = e;
-                s.top += 1;
-            }
-        }
-        loop {
-            let (child, count) = match next.take() {
-                Some(c) => c,
-                None => loop {
-                    if s.top == 0 {
-                        return false;
-                    }
-                    s.top -= 1;
-                    let e = entries[s.top];
-                    if e.t > s.t_max {
-                        continue;
-                    }
-                    break (e.child, e.count);
-                },
-            };
-            if count == 0 {
-                s.child = child;
-                return true;
-            }
-            if let Some(t) = leaf(child, u32::from(count), s.t_max) {
-                s.t_max = t;
             }
         }
     }

@@ -136,46 +136,6 @@ impl MeshBvh {
         found
     }
 
-    /// [`Self::intersect`] of two rays (watertight kernels), their walks interleaved in
-    /// one loop ([`Bvh8::intersect_packs_pair`]), each with its own stack: for each ray
-    /// what its own [`Self::intersect`] finds, bit for bit.
-    #[inline(always)]
-    pub(super) fn intersect_pair<K: Kernel>(
-        &self,
-        q: [&RayQuery; 2],
-        stacks: [&mut Stack; 2],
-        t_min: [f32; 2],
-        t_max: [f32; 2],
-    ) -> [Option<(u32, TriangleHit)>; 2] {
-        debug_assert!(K::NUMERICS.watertight_triangles);
-        self.tree.intersect_packs_pair::<K, _>(
-            q,
-            stacks,
-            t_min,
-            t_max,
-            self.nearest_for(q[0], t_min[0]),
-            self.nearest_for(q[1], t_min[1]),
-        )
-    }
-
-    /// The leaf tests of the nearest-hit walk of the ray of `q` over the packs, made when
-    /// called (inside the walk's body, as [`Self::intersect`] makes them).
-    #[inline(always)]
-    fn nearest_for<'s>(&'s self, q: &'s RayQuery, t_min: f32) -> impl FnOnce() -> Nearest<'s> {
-        let (packs, firsts) = (&self.packs.packs[..], &self.packs.first[..]);
-        move || {
-            let (ray, sz) = PackRay::from_query(q);
-            Nearest {
-                packs,
-                firsts,
-                ray,
-                sz,
-                t_min,
-                best: None,
-            }
-        }
-    }
-
     /// The shadow cache: whether the leaf child `slot` (`node * 8 + lane`, the one that
     /// blocked this thread's last shadow ray, if that ray was blocked) blocks this ray,
     /// tested as the walk tests it: its box in its node by the walk's box test (a one-lane

@@ -122,14 +122,6 @@ pub struct Scratch {
     spheres: sphere_tree::Stack,
 }
 
-/// The second ray's traversal stack of a pair of rays traced at once
-/// ([`Accel::intersect_pair`]; the first ray uses the thread's [`Scratch`]), reused from
-/// pair to pair.
-#[derive(Debug, Clone, Default)]
-pub struct PairScratch {
-    mesh8: bvh8::Stack,
-}
-
 /// The shape of the acceleration structure, for `--stats`.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct AccelStats {
@@ -393,93 +385,6 @@ impl Accel {
                 best = hit.or(best);
                 hit.map(|h| h.t)
             });
-        best
-    }
-
-    /// Whether [`Self::intersect_pair`] interleaves two rays' walks for kernel `K`
-    /// (otherwise it traces them one after the other, which gains nothing): the
-    /// bounded objects are all meshes, in one leaf of the meshes' layer (a model or a few
-    /// on a floor), tested with the robust boxes and the watertight triangle test.
-    #[inline]
-    #[must_use]
-    pub fn pairs<K: Kernel>(&self) -> bool {
-        K::NUMERICS.safe_boxes
-            && K::NUMERICS.watertight_triangles
-            && self.meshes_only
-            && self.meshes.bvh.is_empty()
-    }
-
-    /// The nearest hits of two rays, each in `[t_min, t_max]`: for each ray, bit for bit,
-    /// what [`Self::intersect`] finds for it. Where [`Self::pairs`] holds, the walks of
-    /// the two rays through a mesh's tree that both enter are interleaved in one loop
-    /// (each a chain of dependent loads: two at once let the processor overlap them),
-    /// each ray with its own stack (the second's in `second`), `t_max` and leaf tests,
-    /// each visiting the nodes its own walk visits in the same order; the meshes in the
-    /// same order, each ray's `t_max` shortened by its own hits, as [`Self::intersect`]'s
-    /// loop over `root_meshes` does. Otherwise the two rays one after the other.
-    #[inline(always)]
-    #[must_use]
-    pub fn intersect_pair<K: Kernel>(
-        &self,
-        objects: &[Object],
-        rays: [&Ray; 2],
-        t_min: f32,
-        t_max: f32,
-        scratch: &mut Scratch,
-        second: &mut PairScratch,
-    ) -> [Option<Intersection>; 2] {
-        if !self.pairs::<K>() {
-            return [
-                self.intersect::<K>(objects, rays[0], t_min, t_max, scratch),
-                self.intersect::<K>(objects, rays[1], t_min, t_max, scratch),
-            ];
-        }
-        let mut best = rays.map(|r| self.intersect_planes::<K>(r, t_min, t_max));
-        let mut t_far = best.map(|b| b.map_or(t_max, |b| b.t));
-        let q = rays.map(|r| RayQuery::new(*r));
-        let sse = [q[0].sse(), q[1].sse()];
-        let (sa, sb) = (&mut scratch.mesh8, &mut second.mesh8);
-        for m in &self.root_meshes {
-            let enters = [0, 1].map(|i| sse[i].enters_between(m.lo, m.hi, t_min, t_far[i]));
-            if !enters[0] && !enters[1] {
-                continue;
-            }
-            let object = m.object;
-            let (Some(bvh), Shape::Mesh(mesh)) = (
-                self.mesh_bvhs[object as usize].as_ref(),
-                &objects[object as usize].shape,
-            ) else {
-                continue;
-            };
-            let found = match enters {
-                [true, true] => bvh.intersect_pair::<K>([&q[0], &q[1]], [sa, sb], [t_min; 2], t_far),
-                [a, _] => {
-                    let (i, stack) = if a { (0, &mut *sa) } else { (1, &mut *sb) };
-                    let mut tri_ray = LazyTriangleRay::new(rays[i]);
-                    let mut found = [None, None];
-                    found[i] = bvh.intersect::<K>(
-                        &mesh.triangles,
-                        &q[i],
-                        &mut tri_ray,
-                        stack,
-                        t_min,
-                        t_far[i],
-                    );
-                    found
-                }
-            };
-            for i in 0..2 {
-                if let Some((k, h)) = found[i] {
-                    t_far[i] = h.t;
-                    best[i] = Some(Intersection {
-                        t: h.t,
-                        object,
-                        triangle: k,
-                        bary: h.bary,
-                    });
-                }
-            }
-        }
         best
     }
 

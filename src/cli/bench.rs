@@ -10,7 +10,7 @@
 use super::Outcome;
 use super::args::BenchArgs;
 use super::report::eprint_error;
-use crate::accel::{Accel, PairScratch, Scratch, SplitMethod};
+use crate::accel::{Accel, Scratch, SplitMethod};
 use crate::geom::numerics::Robust;
 use crate::geom::{Ray, Shape};
 use crate::render::sampler::Sampler;
@@ -54,10 +54,6 @@ pub struct RayCasting {
     pub primary_mrays_per_s: f64,
     /// Share of camera rays that hit.
     pub primary_hit_share: f64,
-    /// The same camera rays cast two at a time, each with its neighbour in the row
-    /// ([`Accel::intersect_pair`], as the renderer casts them where the scene allows),
-    /// per second on one thread, in millions (best of the runs).
-    pub primary_pairs_mrays_per_s: f64,
     /// Random rays per second on one thread, in millions (best of the runs).
     pub incoherent_mrays_per_s: f64,
     /// Share of random rays that hit.
@@ -138,11 +134,10 @@ pub fn run(args: &BenchArgs) -> Outcome {
         match ray_casting(&args.ray_scene, args.runs.max(1)) {
             Ok(r) => {
                 println!(
-                    "ray casting on {} (1 thread): primary {:.2} Mrays/s ({:.0} % hit; in pairs {:.2}), incoherent {:.2} Mrays/s ({:.0} % hit)",
+                    "ray casting on {} (1 thread): primary {:.2} Mrays/s ({:.0} % hit), incoherent {:.2} Mrays/s ({:.0} % hit)",
                     r.scene,
                     r.primary_mrays_per_s,
                     100.0 * r.primary_hit_share,
-                    r.primary_pairs_mrays_per_s,
                     r.incoherent_mrays_per_s,
                     100.0 * r.incoherent_hit_share
                 );
@@ -332,61 +327,12 @@ fn ray_casting(scene: &Path, runs: usize) -> Result<RayCasting, String> {
             hits as f64 / rays.len() as f64,
         )
     };
-    // The camera rays two at a time, each with the next in pixel order (the last alone
-    // if the count is odd); the same hits as one at a time.
-    let cast_pairs = |rays: &[Ray]| {
-        let mut scratch = Scratch::default();
-        let mut second = PairScratch::default();
-        let mut best = f64::INFINITY;
-        let mut hits = 0;
-        for _ in 0..runs {
-            hits = 0;
-            let t = Instant::now();
-            let mut pairs = rays.chunks_exact(2);
-            for pair in &mut pairs {
-                let found = accel.intersect_pair::<Robust>(
-                    &scene_data.objects,
-                    [&pair[0], &pair[1]],
-                    1e-5,
-                    f32::INFINITY,
-                    &mut scratch,
-                    &mut second,
-                );
-                hits += found.iter().filter(|h| h.is_some()).count();
-            }
-            for ray in pairs.remainder() {
-                hits += usize::from(
-                    accel
-                        .intersect::<Robust>(
-                            &scene_data.objects,
-                            ray,
-                            1e-5,
-                            f32::INFINITY,
-                            &mut scratch,
-                        )
-                        .is_some(),
-                );
-            }
-            best = best.min(t.elapsed().as_secs_f64());
-        }
-        (rays.len() as f64 / best / 1e6, hits)
-    };
     let (p, ph) = cast(&primary);
-    let (pp, pair_hits) = cast_pairs(&primary);
-    // A check on the pairs, not a figure: the same share of hits (the same division of
-    // the same counts) as one at a time.
-    if pair_hits as f64 / primary.len() as f64 != ph {
-        return Err(format!(
-            "the camera rays cast in pairs hit {pair_hits} times, one at a time {:.0}",
-            ph * primary.len() as f64
-        ));
-    }
     let (i, ih) = cast(&incoherent);
     Ok(RayCasting {
         scene: scene.display().to_string(),
         primary_mrays_per_s: p,
         primary_hit_share: ph,
-        primary_pairs_mrays_per_s: pp,
         incoherent_mrays_per_s: i,
         incoherent_hit_share: ih,
     })

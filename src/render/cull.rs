@@ -251,6 +251,15 @@ impl CameraCull {
         Self { rows: spans }
     }
 
+    /// The columns `lo..hi` of row `py` whose camera rays may reach a bounded object, or
+    /// `None` when every pixel's may (nothing is culled): pixel `px` of the row is in it
+    /// exactly when [`Self::reaches`] says so, `px.wrapping_sub(lo) < hi.wrapping_sub(lo)`.
+    #[inline(always)]
+    #[must_use]
+    pub fn span(&self, py: u32) -> Option<(u32, u32)> {
+        self.rows.get(py as usize).copied()
+    }
+
     /// Whether a camera ray of pixel `(px, py)` may reach a bounded object (always, when
     /// nothing is culled).
     #[inline(always)]

@@ -20,7 +20,7 @@
 use super::effects::{All, Effects, PlannedKernel};
 use super::sampler::Sampler;
 use super::stats::RayCounts;
-use crate::accel::{Accel, PairScratch, Scratch};
+use crate::accel::{Accel, Scratch};
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::{EPS, offset_ray_origin};
 use crate::geom::{Intersection, Ray, Shading, Shape, SurfaceHit};
@@ -180,10 +180,10 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
 
     /// The pixels of row `py` from column `x0` on, one a pixel of `row` (three bytes,
     /// `encoder`'s) and, when `linear` is not empty, of `linear` (three f32): each the
-    /// colour [`Self::pixel`] gives it. With one fixed sample per pixel, the pixels whose
-    /// camera rays may reach a bounded object are traced two at a time
-    /// ([`Self::pixel_pair`]), where the scene's structure interleaves two rays' walks
-    /// ([`Accel::pairs`]).
+    /// colour [`Self::pixel`] gives it. With one fixed sample per pixel, what
+    /// [`Self::pixel`] looks up for each pixel is looked up once for the row (its film
+    /// row, the span of its pixels whose camera rays may reach a bounded object) and the
+    /// film columns are read in order.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn row(
@@ -196,94 +196,37 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         counts: &mut RayCounts,
         scratch: &mut Scratch,
     ) {
-        let width = (row.len() / 3) as u32;
-        let mut put = |i: u32, c: Vec3| {
-            let i = i as usize * 3;
-            row[i..i + 3].copy_from_slice(&encoder.encode_rgb(c));
-            if let Some(l) = linear.get_mut(i..i + 3) {
+        let mut linear = linear.chunks_exact_mut(3);
+        let pixels = row.chunks_exact_mut(3);
+        let columns = self
+            .film_columns
+            .get(x0 as usize..x0 as usize + pixels.len());
+        if let (None, Some(&film_row), Some(columns)) =
+            (&self.adaptive, self.film_rows.get(py as usize), columns)
+        {
+            let camera = &self.scene.camera;
+            let span = self.cull.camera.span(py);
+            for ((px, out), &column) in (x0..).zip(pixels).zip(columns) {
+                // As `Self::pixel` with the film tables: the same ray, the same sum and
+                // mean of one sample, so the same bits.
+                let bounded = span.is_none_or(|(lo, hi)| px.wrapping_sub(lo) < hi.wrapping_sub(lo));
+                let ray = camera.ray_through(column, film_row);
+                let c =
+                    (Vec3::ZERO + self.trace_camera(&ray, bounded, counts, scratch).to_vec()) / 1.0;
+                out.copy_from_slice(&encoder.encode_rgb(c));
+                if let Some(l) = linear.next() {
+                    l.copy_from_slice(&c.to_array());
+                }
+            }
+            return;
+        }
+        for (px, out) in (x0..).zip(pixels) {
+            let c = self.pixel(px, py, counts, scratch);
+            out.copy_from_slice(&encoder.encode_rgb(c));
+            if let Some(l) = linear.next() {
                 l.copy_from_slice(&c.to_array());
             }
-        };
-        let mut i = 0;
-        if self.pairs() {
-            let mut second = PairScratch::default();
-            while i + 1 < width {
-                let px = x0 + i;
-                if self.cull.camera.reaches(px, py) && self.cull.camera.reaches(px + 1, py) {
-                    let [a, b] = self.pixel_pair(px, py, counts, scratch, &mut second);
-                    put(i, a);
-                    put(i + 1, b);
-                } else {
-                    put(i, self.pixel(px, py, counts, scratch));
-                    put(i + 1, self.pixel(px + 1, py, counts, scratch));
-                }
-                i += 2;
-            }
         }
-        for i in i..width {
-            put(i, self.pixel(x0 + i, py, counts, scratch));
-        }
-    }
-
-    /// Whether [`Self::row`] traces pixels two at a time: one fixed sample per pixel (the
-    /// film tables), no refractive sphere around the eye, and a scene whose structure
-    /// interleaves two rays' walks.
-    #[inline]
-    fn pairs(&self) -> bool {
-        !self.film_columns.is_empty()
-            && self.adaptive.is_none()
-            && self.eye_inside.is_none()
-            && self.accel.pairs::<PlannedKernel<K, E>>()
-    }
-
-    /// [`Self::pixel`] of pixels `(px, py)` and `(px + 1, py)`, with one fixed sample per
-    /// pixel, both of whose camera rays may reach a bounded object and the eye inside no
-    /// refractive sphere ([`Self::pairs`]): the two camera rays' nearest hits found at
-    /// once ([`Accel::intersect_pair`], each the hit [`Self::nearest`] finds), then each
-    /// shaded as [`Self::trace_camera`] shades it, the first first. The same colours, bit
-    /// for bit, and the same ray counts.
-    #[inline]
-    fn pixel_pair(
-        &self,
-        px: u32,
-        py: u32,
-        counts: &mut RayCounts,
-        scratch: &mut Scratch,
-        second: &mut PairScratch,
-    ) -> [Vec3; 2] {
-        debug_assert!(self.eye_inside.is_none() && self.adaptive.is_none());
-        let row = self.film_rows[py as usize];
-        let camera = &self.scene.camera;
-        let rays = [
-            camera.ray_through(self.film_columns[px as usize], row),
-            camera.ray_through(self.film_columns[px as usize + 1], row),
-        ];
-        counts.primary += 2;
-        let hits = self.accel.intersect_pair::<PlannedKernel<K, E>>(
-            &self.scene.objects,
-            [&rays[0], &rays[1]],
-            T_MIN_PRIMARY,
-            f32::INFINITY,
-            scratch,
-            second,
-        );
-        let state = RayState {
-            generation: 0,
-            inside: None,
-        };
-        let mut colour = |hit: Option<Intersection>, ray: &Ray| {
-            let c = match hit {
-                Some(isect) => {
-                    counts.primary_hits += 1;
-                    self.shade(&isect, ray, state, counts, scratch)
-                }
-                None => self.scene.background,
-            };
-            // The loop's sum and mean of one sample, as in `Self::pixel`.
-            (Vec3::ZERO + c.to_vec()) / 1.0
-        };
-        let a = colour(hits[0], &rays[0]);
-        [a, colour(hits[1], &rays[1])]
     }
 
     /// The colour seen along a camera ray.
@@ -675,6 +618,80 @@ mod tests {
                     assert_eq!(counts.primary, 1);
                 }
             }
+        }
+    }
+
+    /// `Tracer::row` gives every pixel of a row, from any first column, the bits
+    /// `Tracer::pixel` gives it (and its linear colour), with the ray counts of the
+    /// pixels one by one: with the film tables and culled pixels, with several samples,
+    /// jitter and adaptive sampling.
+    #[test]
+    fn rows_are_their_pixels() {
+        for (eye, image) in [
+            (
+                "(0.3, 2, -6)",
+                "(width: 40, height: 30, samples: 1, pattern: Centered)",
+            ),
+            ("(0.3, 2, -6)", "(width: 33, height: 21, samples: 1)"),
+            (
+                "(-2, 5, -14)",
+                "(width: 31, height: 23, samples: 2, pattern: Jittered)",
+            ),
+            (
+                "(2, 1.5, -9)",
+                "(width: 30, height: 20, samples: 1, pattern: Jittered, adaptive: Some((threshold: 0.05, depth: 2)))",
+            ),
+        ] {
+            let (scene, accel) = culled_scene(eye, image);
+            let tracer = Tracer::<Robust>::new(&scene, &accel);
+            let encoder = crate::render::image::Encoder::new(scene.image.transfer);
+            let mut scratch = Scratch::default();
+            let (w, h) = (scene.image.width, scene.image.height);
+            let mut culled = 0;
+            for py in 0..h {
+                for x0 in [0, 1, w / 2, w - 1] {
+                    let n = (w - x0) as usize;
+                    let (mut bytes, mut linear) = (vec![0u8; 3 * n], vec![0f32; 3 * n]);
+                    let (mut a, mut b) = (RayCounts::default(), RayCounts::default());
+                    tracer.row(
+                        py,
+                        x0,
+                        &encoder,
+                        &mut bytes,
+                        &mut linear,
+                        &mut a,
+                        &mut scratch,
+                    );
+                    let mut only_bytes = vec![0u8; 3 * n];
+                    let mut c = RayCounts::default();
+                    tracer.row(
+                        py,
+                        x0,
+                        &encoder,
+                        &mut only_bytes,
+                        &mut [],
+                        &mut c,
+                        &mut scratch,
+                    );
+                    assert_eq!(bytes, only_bytes, "{image} row {py} from {x0}");
+                    assert_eq!(format!("{a:?}"), format!("{c:?}"));
+                    for (i, px) in (x0..w).enumerate() {
+                        culled += usize::from(!tracer.cull.camera.reaches(px, py));
+                        let want = tracer.pixel(px, py, &mut b, &mut scratch);
+                        assert_eq!(
+                            linear[3 * i..3 * i + 3]
+                                .iter()
+                                .map(|v| v.to_bits())
+                                .collect::<Vec<_>>(),
+                            want.to_array().map(f32::to_bits),
+                            "{image} ({px}, {py}) from {x0}"
+                        );
+                        assert_eq!(bytes[3 * i..3 * i + 3], encoder.encode_rgb(want));
+                    }
+                    assert_eq!(format!("{a:?}"), format!("{b:?}"), "{image} row {py}");
+                }
+            }
+            assert!(culled > 0, "{image}");
         }
     }
 
