@@ -456,24 +456,25 @@ impl Bvh8 {
                     }
                 } else {
                     // Several: onto the stack, sorted so that the nearest is on top (on a
-                    // tie, the lower lane), then on with the nearest. Each entered child
-                    // goes straight to its place, above the entered children that are
-                    // farther or as far and of a higher lane (`BoxTest::below`): the
-                    // order an insertion in lane order makes, without its data-dependent
-                    // (mispredicted) shifting loop.
-                    let entered = mask;
+                    // tie, the lower lane), then on with the nearest.
+                    let base = top;
                     while mask != 0 {
                         let lane = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
                         debug_assert!(n.count[lane] != EMPTY);
-                        let at = top + (T::below(&t0, lane) & entered).count_ones() as usize;
-                        entries[at] = Entry {
+                        let e = Entry {
                             child: n.child[lane],
                             count: n.count[lane],
                             t: t0[lane],
                         };
+                        let mut j = top;
+                        while j > base && entries[j - 1].t <= e.t {
+                            entries[j] = entries[j - 1];
+                            j -= 1;
+                        }
+                        entries[j] = e;
+                        top += 1;
                     }
-                    top += entered.count_ones() as usize;
                 }
             } else if let Some(t) = leaf(child, u32::from(count), t_max) {
                 t_max = t;

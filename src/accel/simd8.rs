@@ -115,19 +115,6 @@ pub fn has_avx2() -> bool {
 pub(super) trait BoxTest {
     /// Tests the children of `n`.
     fn test(n: &Node8, q: &Query8, t_min: f32, t_max: f32) -> ([f32; 8], u32);
-
-    /// The lanes that the nearest-first walk keeps below lane `lane` on its stack among
-    /// children entered at distances `t0` ([`super::bvh8`]'s sorted push): those farther
-    /// than it, and those as far and of a higher lane. Ordered comparisons, as the
-    /// scalar `>` and `==` (an entered lane's distance is never NaN).
-    #[inline(always)]
-    fn below(t0: &[f32; 8], lane: usize) -> u32 {
-        let t = f32x8::from(*t0);
-        let here = f32x8::splat(t0[lane]);
-        let farther = t.simd_gt(here).to_bitmask();
-        let tied = t.simd_eq(here).to_bitmask();
-        farther | (tied & (u32::MAX << 1 << lane))
-    }
 }
 
 /// The first step of the watertight test on a pack of four triangles
@@ -228,11 +215,6 @@ struct Avx2;
 #[cfg(target_arch = "x86_64")]
 impl BoxTest for Avx2 {
     #[inline(always)]
-    fn below(t0: &[f32; 8], lane: usize) -> u32 {
-        avx2_below(t0, lane)
-    }
-
-    #[inline(always)]
     fn test(n: &Node8, q: &Query8, t_min: f32, t_max: f32) -> ([f32; 8], u32) {
         // One branch on `fix_nan` per node, not one per axis: each arm is the whole test
         // with the NaN repair compiled in or out (the same operations either way).
@@ -253,33 +235,9 @@ struct Avx2Fixed<const FIX_NAN: bool>;
 #[cfg(target_arch = "x86_64")]
 impl<const FIX_NAN: bool> BoxTest for Avx2Fixed<FIX_NAN> {
     #[inline(always)]
-    fn below(t0: &[f32; 8], lane: usize) -> u32 {
-        avx2_below(t0, lane)
-    }
-
-    #[inline(always)]
     fn test(n: &Node8, q: &Query8, t_min: f32, t_max: f32) -> ([f32; 8], u32) {
         debug_assert_eq!(q.fix_nan, FIX_NAN);
         avx2_test::<FIX_NAN>(n, q, t_min, t_max)
-    }
-}
-
-/// [`BoxTest::below`] in AVX2: the same ordered comparisons, eight lanes at once.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn avx2_below(t0: &[f32; 8], lane: usize) -> u32 {
-    use std::arch::x86_64::{
-        _CMP_EQ_OQ, _CMP_GT_OQ, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_movemask_ps, _mm256_set1_ps,
-    };
-    // SAFETY: as in `avx2_test` (only reached from functions compiled with AVX2 enabled,
-    // called when the processor has it); the load reads the eight f32 of `t0`, with no
-    // alignment required.
-    unsafe {
-        let t = _mm256_loadu_ps(t0.as_ptr());
-        let here = _mm256_set1_ps(t0[lane]);
-        let farther = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(t, here)) as u32;
-        let tied = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(t, here)) as u32;
-        farther | (tied & (u32::MAX << 1 << lane))
     }
 }
 
@@ -774,78 +732,4 @@ pub(super) fn candidates_framed_avx2(p: &TriPack, r: &PackRay, out: &mut PackFra
     }
     let _ = (p, r, out);
     None
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::rng::Rng;
-
-    /// [`BoxTest::below`] of `T` for every lane of `t0`.
-    fn below_all<T: BoxTest>(t0: &[f32; 8]) -> [u32; 8] {
-        std::array::from_fn(|lane| T::below(t0, lane))
-    }
-
-    /// The stack the nearest-first walk's sorted push makes of the children `mask` of a
-    /// node entered at `t0` (bottom first), as the insertion in lane order made it.
-    fn by_insertion(t0: &[f32; 8], mask: u32) -> Vec<usize> {
-        let mut stack: Vec<usize> = Vec::new();
-        for lane in (0..8).filter(|&l| mask >> l & 1 == 1) {
-            let mut j = stack.len();
-            while j > 0 && t0[stack[j - 1]] <= t0[lane] {
-                j -= 1;
-            }
-            stack.insert(j, lane);
-        }
-        stack
-    }
-
-    /// The same stack with each child put at the place `below` gives it.
-    fn by_rank(below: &[u32; 8], mask: u32) -> Vec<usize> {
-        let mut stack = vec![usize::MAX; mask.count_ones() as usize];
-        for lane in (0..8).filter(|&l| mask >> l & 1 == 1) {
-            stack[(below[lane] & mask).count_ones() as usize] = lane;
-        }
-        stack
-    }
-
-    /// Every entered set and distances with ties (equal values, 0 and -0, infinities),
-    /// and NaN in lanes not entered: the places `below` gives are the insertion's, in
-    /// both instruction sets.
-    #[test]
-    fn below_gives_the_insertion_order() {
-        let mut rng = Rng::seeded(0x2545_f491_4f6c_dd1d);
-        let values = [0.0, -0.0, 1.0, 1.0, 2.5, f32::INFINITY, 1e-30, 3.0];
-        for round in 0..2000 {
-            let mut t0: [f32; 8] = std::array::from_fn(|_| {
-                if round % 2 == 0 {
-                    values[(rng.f32() * 8.0) as usize % 8]
-                } else {
-                    rng.f32() * 4.0
-                }
-            });
-            let mask = (rng.f32() * 256.0) as u32 & 0xFF;
-            for (lane, t) in t0.iter_mut().enumerate() {
-                if mask >> lane & 1 == 0 && round % 3 == 0 {
-                    *t = f32::NAN;
-                }
-            }
-            let want = by_insertion(&t0, mask);
-            assert_eq!(
-                by_rank(&below_all::<Sse>(&t0), mask),
-                want,
-                "{t0:?} {mask:b}"
-            );
-            #[cfg(target_arch = "x86_64")]
-            if has_avx2() {
-                #[target_feature(enable = "avx2")]
-                fn run(t0: &[f32; 8]) -> [u32; 8] {
-                    below_all::<Avx2>(t0)
-                }
-                // SAFETY: the processor has AVX2 (checked just now).
-                let got = unsafe { run(&t0) };
-                assert_eq!(by_rank(&got, mask), want, "{t0:?} {mask:b}");
-            }
-        }
-    }
 }
