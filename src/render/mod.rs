@@ -150,13 +150,7 @@ fn render_with<K: Kernel, E: effects::Effects>(
                      counts: &mut RayCounts,
                      scratch: &mut Scratch| {
         let py = y0 + py as u32;
-        for (i, (px, out)) in (x0..).zip(row.chunks_exact_mut(3)).enumerate() {
-            let c = tracer.pixel(px, py, counts, scratch);
-            out.copy_from_slice(&encoder.encode_rgb(c));
-            if let Some(l) = linear_row.get_mut(i * 3..i * 3 + 3) {
-                l.copy_from_slice(&c.to_array());
-            }
-        }
+        tracer.row(py, x0, &encoder, row, linear_row, counts, scratch);
         progress.row_done();
     };
     // Blocks of whole rows, top to bottom, with their linear colours when kept.
