@@ -491,29 +491,33 @@ impl Accel {
             mesh8,
             spheres,
         } = scratch;
-        if !self.spheres.is_empty() && self.spheres.occluded::<K>(&q, spheres, t_min, t_max) {
-            return true;
-        }
-        if !self.instances.is_empty()
-            && self
-                .instances
-                .occluded::<K>(objects, ray, &q, t_min, t_max, top, mesh)
-        {
-            return true;
-        }
-        if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
-            return false;
-        }
         let mut tri_ray = LazyTriangleRay::new(ray);
-        let triangles = &self.triangles.items;
-        if self
-            .triangles
-            .bvh
-            .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
-                any_triangle::<K>(triangles, first, count, tri_ray.get_for(&q), t_min, t_max)
-            })
-        {
-            return true;
+        // A scene whose bounded objects are all meshes skips the other kinds' checks at
+        // once, as in `intersect`: the layers it skips are empty.
+        if !self.meshes_only {
+            if !self.spheres.is_empty() && self.spheres.occluded::<K>(&q, spheres, t_min, t_max) {
+                return true;
+            }
+            if !self.instances.is_empty()
+                && self
+                    .instances
+                    .occluded::<K>(objects, ray, &q, t_min, t_max, top, mesh)
+            {
+                return true;
+            }
+            if self.triangles.items.is_empty() && self.meshes.items.is_empty() {
+                return false;
+            }
+            let triangles = &self.triangles.items;
+            if self
+                .triangles
+                .bvh
+                .any_hit::<K>(&q, top, t_min, t_max, |first, count| {
+                    any_triangle::<K>(triangles, first, count, tri_ray.get_for(&q), t_min, t_max)
+                })
+            {
+                return true;
+            }
         }
         let meshes = &self.meshes.items;
         if K::NUMERICS.safe_boxes && self.meshes.bvh.is_empty() {
@@ -522,17 +526,21 @@ impl Accel {
             // robust test) before anything of the walk is prepared: most shadow rays
             // miss every mesh (on the bench bunny 348k of 582k) and pay little more than
             // that. A box inside the root's union only prunes rays no triangle of the
-            // mesh could block, so the answer is the same.
+            // mesh could block, so the answer is the same. The boxes are read side by
+            // side from `root_meshes` (the same boxes, in the same order, of the meshes
+            // that have trees: the others block nothing), the tree only once entered.
             let sse = q.sse();
-            return meshes.iter().any(|&object| {
-                let (Shape::Mesh(m), Some(bvh)) = (
-                    &objects[object as usize].shape,
-                    self.mesh_bvhs[object as usize].as_ref(),
-                ) else {
+            return self.root_meshes.iter().any(|m| {
+                if !sse.enters_between(m.lo, m.hi, t_min, t_max) {
+                    return false;
+                }
+                let object = m.object as usize;
+                let (Shape::Mesh(mesh), Some(bvh)) =
+                    (&objects[object].shape, self.mesh_bvhs[object].as_ref())
+                else {
                     return false;
                 };
-                sse.enters(bvh.bounds(), t_min, t_max)
-                    && bvh.any_hit::<K>(&m.triangles, &q, &mut tri_ray, mesh8, t_min, t_max)
+                bvh.any_hit::<K>(&mesh.triangles, &q, &mut tri_ray, mesh8, t_min, t_max)
             });
         }
         self.meshes
@@ -795,16 +803,28 @@ mod tests {
     #[test]
     fn occluded_agrees_with_the_nearest_hit_on_segments() {
         let mut rng = Rng::seeded(0x2f6b_1d3c_8e4a_9b71);
-        for copies in [1usize, 3] {
+        // One mesh, a few in one place (the meshes' layer is one leaf: each mesh's box
+        // from `root_meshes`), a few apart (a tree over the meshes), alone with the plane
+        // (`meshes_only`) and with a sphere and a single triangle beside them.
+        let mut layer_trees = Vec::new();
+        for (copies, spacing, others) in [
+            (1usize, 4.0, false),
+            (3, 0.0, false),
+            (3, 4.0, false),
+            (1, 4.0, true),
+            (3, 0.0, true),
+        ] {
             let mut objects: Vec<Object> = (0..copies)
                 .map(|i| {
-                    let mut mesh = bunny();
-                    for t in &mut mesh.triangles {
-                        let d = Vec3::new(4.0 * i as f32, 0.0, -2.0 * i as f32);
-                        *t = Triangle::new(t.a + d, t.b + d, t.c + d);
-                    }
+                    // Made anew from the moved triangles, so that its box is theirs.
+                    let d = Vec3::new(spacing * i as f32, 0.0, -0.5 * spacing * i as f32);
+                    let moved = bunny()
+                        .triangles
+                        .iter()
+                        .map(|t| Triangle::new(t.a + d, t.b + d, t.c + d))
+                        .collect();
                     Object {
-                        shape: Shape::Mesh(mesh),
+                        shape: Shape::Mesh(Mesh::new(moved)),
                         shader: ShaderId(0),
                     }
                 })
@@ -813,7 +833,23 @@ mod tests {
                 shape: Shape::Plane(crate::geom::Plane::new(Vec3::Y, Vec3::new(0.0, -0.5, 0.0))),
                 shader: ShaderId(0),
             });
+            if others {
+                objects.push(Object {
+                    shape: Shape::Sphere(crate::geom::Sphere::new(Vec3::new(2.0, 3.0, 1.0), 1.5)),
+                    shader: ShaderId(0),
+                });
+                objects.push(Object {
+                    shape: Shape::Triangle(Triangle::new(
+                        Vec3::new(-6.0, 1.0, -3.0),
+                        Vec3::new(-2.0, 5.0, -3.5),
+                        Vec3::new(-3.0, 1.5, 4.0),
+                    )),
+                    shader: ShaderId(0),
+                });
+            }
             let accel = Accel::build(&mut objects, SplitMethod::Sah);
+            assert_eq!(accel.meshes_only, !others);
+            layer_trees.push(!accel.meshes.bvh.is_empty());
             let mut scratch = Scratch::default();
             let (mut blocked, mut free) = (0, 0);
             for i in 0..4000 {
@@ -866,6 +902,8 @@ mod tests {
             }
             assert!(blocked > 1000 && free > 1000, "{blocked} {free}");
         }
+        // Both forms of the meshes' layer were walked: one leaf, and a tree.
+        assert_eq!(layer_trees, [false, false, true, false, false]);
     }
 
     /// Scenes whose bounded objects are all meshes (the layout `Accel::intersect` checks

@@ -73,8 +73,9 @@ impl Checkerboard {
     #[inline]
     #[must_use]
     pub fn is_even(&self, uv: Vec2) -> bool {
-        let ku = (uv.x / self.scale).floor() as i64;
-        let kv = (uv.y / self.scale).floor() as i64;
+        let q = in_squares(uv, self.scale);
+        let ku = q.x.floor() as i64;
+        let kv = q.y.floor() as i64;
         (ku.wrapping_add(kv)) & 1 == 0
     }
 
@@ -90,9 +91,92 @@ impl Checkerboard {
     }
 }
 
+/// `uv / scale`, bit for bit, without a division when it is not needed: for a scale that
+/// is a power of two whose reciprocal is a normal float (2^-126 to 2^126, the usual 1, 0.5,
+/// 2, ...), `uv * (1 / scale)` with the reciprocal made from the exponent's bits. That
+/// reciprocal is exact, so the product is the same real number as the quotient, rounded
+/// once the same way (IEEE 754 rounds both correctly). Any other scale divides. The
+/// benchmark floors are checkerboards of scale 1: two divisions fewer on the floor's path
+/// from hit point to shader, and scale 1 (the usual one) skips even the product.
+#[inline(always)]
+#[must_use]
+fn in_squares(uv: Vec2, scale: f32) -> Vec2 {
+    if scale == 1.0 {
+        // `x / 1` is `x`.
+        return uv;
+    }
+    let bits = scale.to_bits();
+    // Positive, mantissa zero, biased exponent 1..=253: 2^(E - 127) with 2^(127 - E)
+    // normal. (A scale is finite and above 1e-5, but any other float divides.)
+    let exponent = bits >> 23;
+    if bits & 0x007f_ffff == 0 && (1..=253).contains(&exponent) {
+        uv * f32::from_bits((254 - exponent) << 23)
+    } else {
+        uv / scale
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The squares are those of `uv / scale` exactly, bit for bit, for powers of two
+    /// (the reciprocal's path, its ends included), other scales, and coordinates of every
+    /// size and sign, zeros, infinities and NaN among them.
+    #[test]
+    fn squares_are_the_quotients_bit_for_bit() {
+        let mut rng = crate::rng::Rng::seeded(0x5eed_c4ec_ce55_0001);
+        let mut scales: Vec<f32> = (-17..=127).map(|e| 2f32.powi(e)).collect();
+        scales.extend([1e-5, 1.5e-5, 0.1, 0.3, 1.0 / 3.0, 3.0, 10.0, 1e30, f32::MAX]);
+        scales.extend([
+            f32::from_bits(1.0f32.to_bits() + 1),
+            f32::from_bits(253 << 23),
+        ]);
+        scales.extend([f32::from_bits(254 << 23), f32::from_bits(1 << 23)]);
+        scales.extend([
+            f32::from_bits(1),
+            f32::MIN_POSITIVE,
+            1.0 - f32::EPSILON / 2.0,
+        ]);
+        let mut coords = vec![
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MAX,
+            -f32::MAX,
+            f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            -f32::from_bits(3),
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+        ];
+        for _ in 0..2000 {
+            let magnitude = 10f32.powf(rng.range(-40.0, 38.0) as f32);
+            let sign = if rng.f32() < 0.5 { -1.0 } else { 1.0 };
+            coords.push(sign * magnitude * rng.f32());
+        }
+        let mut fast = 0;
+        for &scale in &scales {
+            fast += usize::from(scale.to_bits() & 0x007f_ffff == 0);
+            for pair in coords.chunks(2) {
+                let uv = Vec2::new(pair[0], pair[pair.len() - 1]);
+                let got = in_squares(uv, scale);
+                let want = uv / scale;
+                for (g, w) in [(got.x, want.x), (got.y, want.y)] {
+                    // NaN as NaN (its payload is not the image's business); else the bits.
+                    assert!(
+                        g.is_nan() && w.is_nan() || g.to_bits() == w.to_bits(),
+                        "{uv} / {scale}: {g} vs {w}"
+                    );
+                }
+            }
+        }
+        assert!(fast > 140, "{fast}");
+    }
 
     /// The error's kind and the argument at fault.
     fn kind_and_arg<T: std::fmt::Debug>(r: Result<T, Diagnostic>) -> (ErrorKind, Option<String>) {
