@@ -374,7 +374,14 @@ struct LightCone {
 #[derive(Debug, Clone, Default)]
 pub struct ShadowCull {
     cones: Vec<LightCone>,
+    /// For each of the scene's lights, by index, the cone [`Self::reaches`] finds for its
+    /// position (the first with that apex), or [`NO_CONE`]: what the search would find,
+    /// found once ([`Self::reaches_light`]).
+    by_light: Vec<u8>,
 }
+
+/// [`ShadowCull::by_light`] of a light without a cone.
+const NO_CONE: u8 = u8::MAX;
 
 impl ShadowCull {
     fn new(extent: &Extent, lights: &[Light]) -> Self {
@@ -398,7 +405,17 @@ impl ShadowCull {
                 .take(MAX_CONES)
                 .collect(),
         };
-        Self { cones }
+        let by_light = lights
+            .iter()
+            .map(|l| match l {
+                Light::Point(p) => cones
+                    .iter()
+                    .position(|c| c.apex == p.position)
+                    .map_or(NO_CONE, |i| i as u8),
+                _ => NO_CONE,
+            })
+            .collect();
+        Self { cones, by_light }
     }
 
     /// Whether the shadow ray from a point to `light`, along `to_light` (`light - origin`
@@ -408,10 +425,22 @@ impl ShadowCull {
     pub fn reaches(&self, light: Vec3, to_light: Vec3, distance: f32) -> bool {
         for c in &self.cones {
             if c.apex == light {
-                return !(distance <= c.reach && c.back.dot(to_light) < distance * c.cos);
+                return c.reaches(to_light, distance);
             }
         }
         true
+    }
+
+    /// [`Self::reaches`] for a shadow ray to light `light` of the scene (its index in the
+    /// lights the cull was made for): the same cone, looked up instead of searched for by
+    /// the light's position, so the same answer.
+    #[inline(always)]
+    #[must_use]
+    pub fn reaches_light(&self, light: usize, to_light: Vec3, distance: f32) -> bool {
+        match self.by_light.get(light) {
+            Some(&c) if c != NO_CONE => self.cones[usize::from(c)].reaches(to_light, distance),
+            _ => true,
+        }
     }
 
     /// How many point lights have a cone (for tests).
@@ -422,6 +451,13 @@ impl ShadowCull {
 }
 
 impl LightCone {
+    /// Whether a shadow ray to the apex along `to_light`, of length `distance`, may reach
+    /// a bounded object: it is longer than the cone's reach, or inside the cone.
+    #[inline(always)]
+    fn reaches(&self, to_light: Vec3, distance: f32) -> bool {
+        !(distance <= self.reach && self.back.dot(to_light) < distance * self.cos)
+    }
+
     fn new(bounded: &Bounded, apex: Vec3) -> Option<Self> {
         let l = apex.as_dvec3();
         // Shadow rays up to 64 times the farthest corner's distance are culled; the
@@ -834,6 +870,67 @@ mod tests {
         );
         assert_eq!(cull.camera.culled_pixels(5), 15);
         assert!(!cull.shadow.reaches(Vec3::Y, Vec3::new(0.3, 1.0, 0.0), 1.04));
+    }
+
+    /// The cone looked up by the light's index answers as the search by its position,
+    /// for scenes of many point lights (more than get cones), lights at the same place,
+    /// area lights among them, lights inside or beside the box (no cone), and scenes with
+    /// nothing bounded or nothing that can be bounded; indices past the lights reach.
+    #[test]
+    fn cones_by_index_are_the_cones_by_position() {
+        let mut rng = Rng::seeded(0x01dc_04e5);
+        let mut cased = [0usize; 3];
+        for case in 0..60 {
+            let (objects, _) = random_objects(&mut rng, Vec3::ZERO, 1.0);
+            let objects = match case % 6 {
+                4 => Vec::new(),
+                5 => vec![object(Shape::Sphere(Sphere::new(
+                    Vec3::ZERO,
+                    f32::INFINITY,
+                )))],
+                _ => objects,
+            };
+            let mut lights = Vec::new();
+            for k in 0..(1 + case % 13) {
+                let p = match k % 5 {
+                    // Inside the box: no cone.
+                    0 => rng.unit().as_vec3() * 0.01,
+                    // The same place as the light before.
+                    1 if !lights.is_empty() => match lights.last() {
+                        Some(Light::Point(l)) => l.position,
+                        _ => Vec3::splat(7.0),
+                    },
+                    _ => rng.unit().as_vec3() * logu(&mut rng, 1.5, 40.0) as f32,
+                };
+                lights.push(if k % 4 == 3 {
+                    Light::Sphere(crate::light::SphereLight::try_new(p, 0.5, Vec3::ONE, 2).unwrap())
+                } else {
+                    point(p)
+                });
+            }
+            let extent = Extent::of(&objects);
+            let shadow = ShadowCull::new(&extent, &lights);
+            cased[usize::from(shadow.cones() > 0) + usize::from(shadow.cones() >= MAX_CONES)] += 1;
+            for (index, light) in lights.iter().enumerate() {
+                let position = match light {
+                    Light::Point(l) => l.position,
+                    _ => continue,
+                };
+                for _ in 0..50 {
+                    let origin = rng.unit().as_vec3() * logu(&mut rng, 0.01, 100.0) as f32;
+                    let to_light = position - origin;
+                    let distance = crate::geom::robust::length(to_light);
+                    assert_eq!(
+                        shadow.reaches_light(index, to_light, distance),
+                        shadow.reaches(position, to_light, distance),
+                        "case {case}, light {index}"
+                    );
+                }
+            }
+            assert!(shadow.reaches_light(lights.len(), Vec3::X, 1.0));
+        }
+        // No cone, some, and as many as there may be.
+        assert!(cased.iter().all(|&n| n > 0), "{cased:?}");
     }
 
     #[test]

@@ -388,25 +388,17 @@ struct Rays<'t, 'a, K: Kernel, E: Effects> {
 /// The original's shadow-ray offset: triangle hit points moved 1e-4 along the normal.
 pub const NAIVE_TRIANGLE_OFFSET: f32 = 1e-4;
 
-impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
-    const AREA_LIGHTS: bool = E::AREA_LIGHTS;
-
+impl<K: Kernel, E: Effects> Rays<'_, '_, K, E> {
+    /// Whether nothing blocks the shadow ray from `hit` (on its side `normal`) to the
+    /// light at `light_position`: scene light `light` when the caller knows it (its cone,
+    /// if any, is then looked up rather than searched for; the same cone).
     #[inline(always)]
-    fn phong_light(&self, shader: ShaderId, light: usize) -> Option<&PhongLight> {
-        self.tracer.phong_lights.get(shader, light)
-    }
-
-    #[inline]
-    fn sample_key(&self) -> u64 {
-        crate::light::sampling::ray_key(self.ray)
-    }
-
-    #[inline]
-    fn is_visible(
+    fn shadow_ray(
         &mut self,
         hit: &SurfaceHit<E::Shading>,
         normal: Vec3,
         light_position: Vec3,
+        light: Option<usize>,
     ) -> bool {
         self.counts.shadow += 1;
         let (origin, t_min) = if K::NUMERICS.error_bound_offsets {
@@ -434,12 +426,12 @@ impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
         let objects = &self.tracer.scene.objects;
         // A shadow ray outside the light's cone around the bounded objects cannot reach
         // one ([`super::cull`]): the planes alone give the same answer.
-        let blocked = if self
-            .tracer
-            .cull
-            .shadow
-            .reaches(light_position, to_light, distance)
-        {
+        let shadow = &self.tracer.cull.shadow;
+        let reaches = match light {
+            Some(light) => shadow.reaches_light(light, to_light, distance),
+            None => shadow.reaches(light_position, to_light, distance),
+        };
+        let blocked = if reaches {
             self.tracer.accel.occluded::<PlannedKernel<K, E>>(
                 objects,
                 &ray,
@@ -456,6 +448,41 @@ impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
             self.counts.shadow_blocked += 1;
         }
         !blocked
+    }
+}
+
+impl<K: Kernel, E: Effects> LightVisibility<E::Shading> for Rays<'_, '_, K, E> {
+    const AREA_LIGHTS: bool = E::AREA_LIGHTS;
+
+    #[inline(always)]
+    fn phong_light(&self, shader: ShaderId, light: usize) -> Option<&PhongLight> {
+        self.tracer.phong_lights.get(shader, light)
+    }
+
+    #[inline]
+    fn sample_key(&self) -> u64 {
+        crate::light::sampling::ray_key(self.ray)
+    }
+
+    #[inline]
+    fn is_visible(
+        &mut self,
+        hit: &SurfaceHit<E::Shading>,
+        normal: Vec3,
+        light_position: Vec3,
+    ) -> bool {
+        self.shadow_ray(hit, normal, light_position, None)
+    }
+
+    #[inline]
+    fn is_point_light_visible(
+        &mut self,
+        hit: &SurfaceHit<E::Shading>,
+        normal: Vec3,
+        light: usize,
+        light_position: Vec3,
+    ) -> bool {
+        self.shadow_ray(hit, normal, light_position, Some(light))
     }
 
     #[inline]

@@ -108,6 +108,21 @@ pub trait LightVisibility<S: Shading = Flat> {
     /// the surface the light is on.
     fn is_visible(&mut self, hit: &SurfaceHit<S>, normal: Vec3, light_position: Vec3) -> bool;
 
+    /// [`Self::is_visible`] for point light `light` (its index in the scene's lights) at
+    /// `light_position`: the same answer, with what the caller made per light found by
+    /// the index (the default asks `is_visible`).
+    #[inline(always)]
+    fn is_point_light_visible(
+        &mut self,
+        hit: &SurfaceHit<S>,
+        normal: Vec3,
+        light: usize,
+        light_position: Vec3,
+    ) -> bool {
+        let _ = light;
+        self.is_visible(hit, normal, light_position)
+    }
+
     /// The colour seen from `hit` along the unit direction `dir` (a ray of kind `kind`):
     /// black when the ray would be beyond the scene's ray depth. The default, for callers
     /// that trace no secondary rays, is black.
@@ -302,7 +317,7 @@ impl ShaderTable {
             // Shadow rays leave from the geometric surface's side the light is on (on a
             // flat surface, that is `n`).
             let side = hit.shadow_side(n, l);
-            if !visibility.is_visible(hit, side, point.position) {
+            if !visibility.is_point_light_visible(hit, side, index, point.position) {
                 continue;
             }
             let (d, s) = match visibility.phong_light(id, index) {
