@@ -91,38 +91,24 @@ impl Checkerboard {
     }
 }
 
-/// `uv / scale`, bit for bit, without a division when it is not needed: for a scale that
-/// is a power of two whose reciprocal is a normal float (2^-126 to 2^126, the usual 1, 0.5,
-/// 2, ...), `uv * (1 / scale)` with the reciprocal made from the exponent's bits. That
-/// reciprocal is exact, so the product is the same real number as the quotient, rounded
-/// once the same way (IEEE 754 rounds both correctly). Any other scale divides. The
-/// benchmark floors are checkerboards of scale 1: two divisions fewer on the floor's path
-/// from hit point to shader, and scale 1 (the usual one) skips even the product.
+/// `uv / scale`, bit for bit, without the two divisions for scale 1 (the usual scale, and
+/// the benchmark floors'), where the quotient is `uv` itself: two divisions fewer on a
+/// floor's path from hit point to shader. (Multiplying by the exact reciprocal of any
+/// power of two gives the same bits too, but its test cost more instructions per hit
+/// than the divisions on the demo's floor of scale 2, so other scales divide.)
 #[inline(always)]
 #[must_use]
 fn in_squares(uv: Vec2, scale: f32) -> Vec2 {
-    if scale == 1.0 {
-        // `x / 1` is `x`.
-        return uv;
-    }
-    let bits = scale.to_bits();
-    // Positive, mantissa zero, biased exponent 1..=253: 2^(E - 127) with 2^(127 - E)
-    // normal. (A scale is finite and above 1e-5, but any other float divides.)
-    let exponent = bits >> 23;
-    if bits & 0x007f_ffff == 0 && (1..=253).contains(&exponent) {
-        uv * f32::from_bits((254 - exponent) << 23)
-    } else {
-        uv / scale
-    }
+    if scale == 1.0 { uv } else { uv / scale }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// The squares are those of `uv / scale` exactly, bit for bit, for powers of two
-    /// (the reciprocal's path, its ends included), other scales, and coordinates of every
-    /// size and sign, zeros, infinities and NaN among them.
+    /// The squares are those of `uv / scale` exactly, bit for bit, for scale 1 (no
+    /// division), powers of two and other scales, and coordinates of every size and sign,
+    /// zeros, infinities and NaN among them.
     #[test]
     fn squares_are_the_quotients_bit_for_bit() {
         let mut rng = crate::rng::Rng::seeded(0x5eed_c4ec_ce55_0001);
@@ -159,9 +145,9 @@ mod tests {
             let sign = if rng.f32() < 0.5 { -1.0 } else { 1.0 };
             coords.push(sign * magnitude * rng.f32());
         }
-        let mut fast = 0;
+        let mut powers = 0;
         for &scale in &scales {
-            fast += usize::from(scale.to_bits() & 0x007f_ffff == 0);
+            powers += usize::from(scale.to_bits() & 0x007f_ffff == 0);
             for pair in coords.chunks(2) {
                 let uv = Vec2::new(pair[0], pair[pair.len() - 1]);
                 let got = in_squares(uv, scale);
@@ -175,7 +161,7 @@ mod tests {
                 }
             }
         }
-        assert!(fast > 140, "{fast}");
+        assert!(powers > 140 && scales.contains(&1.0), "{powers}");
     }
 
     /// The error's kind and the argument at fault.
