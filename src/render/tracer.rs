@@ -178,6 +178,57 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         sum / self.sampler.per_pixel() as f32
     }
 
+    /// The pixels of row `py` from column `x0` on, one a pixel of `row` (three bytes,
+    /// `encoder`'s) and, when `linear` is not empty, of `linear` (three f32): each the
+    /// colour [`Self::pixel`] gives it. With one fixed sample per pixel, what
+    /// [`Self::pixel`] looks up for each pixel is looked up once for the row (its film
+    /// row, the span of its pixels whose camera rays may reach a bounded object) and the
+    /// film columns are read in order.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub fn row(
+        &self,
+        py: u32,
+        x0: u32,
+        encoder: &super::image::Encoder,
+        row: &mut [u8],
+        linear: &mut [f32],
+        counts: &mut RayCounts,
+        scratch: &mut Scratch,
+    ) {
+        let mut linear = linear.chunks_exact_mut(3);
+        let pixels = row.chunks_exact_mut(3);
+        let columns = self
+            .film_columns
+            .get(x0 as usize..x0 as usize + pixels.len());
+        if let (None, Some(&film_row), Some(columns)) =
+            (&self.adaptive, self.film_rows.get(py as usize), columns)
+        {
+            let camera = &self.scene.camera;
+            let span = self.cull.camera.span(py);
+            for ((px, out), &column) in (x0..).zip(pixels).zip(columns) {
+                // As `Self::pixel` with the film tables: the same ray, the same sum and
+                // mean of one sample, so the same bits.
+                let bounded = span.is_none_or(|(lo, hi)| px.wrapping_sub(lo) < hi.wrapping_sub(lo));
+                let ray = camera.ray_through(column, film_row);
+                let c =
+                    (Vec3::ZERO + self.trace_camera(&ray, bounded, counts, scratch).to_vec()) / 1.0;
+                out.copy_from_slice(&encoder.encode_rgb(c));
+                if let Some(l) = linear.next() {
+                    l.copy_from_slice(&c.to_array());
+                }
+            }
+            return;
+        }
+        for (px, out) in (x0..).zip(pixels) {
+            let c = self.pixel(px, py, counts, scratch);
+            out.copy_from_slice(&encoder.encode_rgb(c));
+            if let Some(l) = linear.next() {
+                l.copy_from_slice(&c.to_array());
+            }
+        }
+    }
+
     /// The colour seen along a camera ray.
     #[inline]
     pub fn trace(&self, ray: &Ray, counts: &mut RayCounts, scratch: &mut Scratch) -> Color {
@@ -594,6 +645,80 @@ mod tests {
                     assert_eq!(counts.primary, 1);
                 }
             }
+        }
+    }
+
+    /// `Tracer::row` gives every pixel of a row, from any first column, the bits
+    /// `Tracer::pixel` gives it (and its linear colour), with the ray counts of the
+    /// pixels one by one: with the film tables and culled pixels, with several samples,
+    /// jitter and adaptive sampling.
+    #[test]
+    fn rows_are_their_pixels() {
+        for (eye, image) in [
+            (
+                "(0.3, 2, -6)",
+                "(width: 40, height: 30, samples: 1, pattern: Centered)",
+            ),
+            ("(0.3, 2, -6)", "(width: 33, height: 21, samples: 1)"),
+            (
+                "(-2, 5, -14)",
+                "(width: 31, height: 23, samples: 2, pattern: Jittered)",
+            ),
+            (
+                "(2, 1.5, -9)",
+                "(width: 30, height: 20, samples: 1, pattern: Jittered, adaptive: Some((threshold: 0.05, depth: 2)))",
+            ),
+        ] {
+            let (scene, accel) = culled_scene(eye, image);
+            let tracer = Tracer::<Robust>::new(&scene, &accel);
+            let encoder = crate::render::image::Encoder::new(scene.image.transfer);
+            let mut scratch = Scratch::default();
+            let (w, h) = (scene.image.width, scene.image.height);
+            let mut culled = 0;
+            for py in 0..h {
+                for x0 in [0, 1, w / 2, w - 1] {
+                    let n = (w - x0) as usize;
+                    let (mut bytes, mut linear) = (vec![0u8; 3 * n], vec![0f32; 3 * n]);
+                    let (mut a, mut b) = (RayCounts::default(), RayCounts::default());
+                    tracer.row(
+                        py,
+                        x0,
+                        &encoder,
+                        &mut bytes,
+                        &mut linear,
+                        &mut a,
+                        &mut scratch,
+                    );
+                    let mut only_bytes = vec![0u8; 3 * n];
+                    let mut c = RayCounts::default();
+                    tracer.row(
+                        py,
+                        x0,
+                        &encoder,
+                        &mut only_bytes,
+                        &mut [],
+                        &mut c,
+                        &mut scratch,
+                    );
+                    assert_eq!(bytes, only_bytes, "{image} row {py} from {x0}");
+                    assert_eq!(format!("{a:?}"), format!("{c:?}"));
+                    for (i, px) in (x0..w).enumerate() {
+                        culled += usize::from(!tracer.cull.camera.reaches(px, py));
+                        let want = tracer.pixel(px, py, &mut b, &mut scratch);
+                        assert_eq!(
+                            linear[3 * i..3 * i + 3]
+                                .iter()
+                                .map(|v| v.to_bits())
+                                .collect::<Vec<_>>(),
+                            want.to_array().map(f32::to_bits),
+                            "{image} ({px}, {py}) from {x0}"
+                        );
+                        assert_eq!(bytes[3 * i..3 * i + 3], encoder.encode_rgb(want));
+                    }
+                    assert_eq!(format!("{a:?}"), format!("{b:?}"), "{image} row {py}");
+                }
+            }
+            assert!(culled > 0, "{image}");
         }
     }
 
