@@ -73,8 +73,9 @@ impl Checkerboard {
     #[inline]
     #[must_use]
     pub fn is_even(&self, uv: Vec2) -> bool {
-        let ku = (uv.x / self.scale).floor() as i64;
-        let kv = (uv.y / self.scale).floor() as i64;
+        let q = in_squares(uv, self.scale);
+        let ku = q.x.floor() as i64;
+        let kv = q.y.floor() as i64;
         (ku.wrapping_add(kv)) & 1 == 0
     }
 
@@ -90,9 +91,78 @@ impl Checkerboard {
     }
 }
 
+/// `uv / scale`, bit for bit, without the two divisions for scale 1 (the usual scale, and
+/// the benchmark floors'), where the quotient is `uv` itself: two divisions fewer on a
+/// floor's path from hit point to shader. (Multiplying by the exact reciprocal of any
+/// power of two gives the same bits too, but its test cost more instructions per hit
+/// than the divisions on the demo's floor of scale 2, so other scales divide.)
+#[inline(always)]
+#[must_use]
+fn in_squares(uv: Vec2, scale: f32) -> Vec2 {
+    if scale == 1.0 { uv } else { uv / scale }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The squares are those of `uv / scale` exactly, bit for bit, for scale 1 (no
+    /// division), powers of two and other scales, and coordinates of every size and sign,
+    /// zeros, infinities and NaN among them.
+    #[test]
+    fn squares_are_the_quotients_bit_for_bit() {
+        let mut rng = crate::rng::Rng::seeded(0x5eed_c4ec_ce55_0001);
+        let mut scales: Vec<f32> = (-17..=127).map(|e| 2f32.powi(e)).collect();
+        scales.extend([1e-5, 1.5e-5, 0.1, 0.3, 1.0 / 3.0, 3.0, 10.0, 1e30, f32::MAX]);
+        scales.extend([
+            f32::from_bits(1.0f32.to_bits() + 1),
+            f32::from_bits(253 << 23),
+        ]);
+        scales.extend([f32::from_bits(254 << 23), f32::from_bits(1 << 23)]);
+        scales.extend([
+            f32::from_bits(1),
+            f32::MIN_POSITIVE,
+            1.0 - f32::EPSILON / 2.0,
+        ]);
+        let mut coords = vec![
+            0.0,
+            -0.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::MAX,
+            -f32::MAX,
+            f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            -f32::from_bits(3),
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+        ];
+        for _ in 0..2000 {
+            let magnitude = 10f32.powf(rng.range(-40.0, 38.0) as f32);
+            let sign = if rng.f32() < 0.5 { -1.0 } else { 1.0 };
+            coords.push(sign * magnitude * rng.f32());
+        }
+        let mut powers = 0;
+        for &scale in &scales {
+            powers += usize::from(scale.to_bits() & 0x007f_ffff == 0);
+            for pair in coords.chunks(2) {
+                let uv = Vec2::new(pair[0], pair[pair.len() - 1]);
+                let got = in_squares(uv, scale);
+                let want = uv / scale;
+                for (g, w) in [(got.x, want.x), (got.y, want.y)] {
+                    // NaN as NaN (its payload is not the image's business); else the bits.
+                    assert!(
+                        g.is_nan() && w.is_nan() || g.to_bits() == w.to_bits(),
+                        "{uv} / {scale}: {g} vs {w}"
+                    );
+                }
+            }
+        }
+        assert!(powers > 140 && scales.contains(&1.0), "{powers}");
+    }
 
     /// The error's kind and the argument at fault.
     fn kind_and_arg<T: std::fmt::Debug>(r: Result<T, Diagnostic>) -> (ErrorKind, Option<String>) {
