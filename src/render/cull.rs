@@ -252,8 +252,8 @@ impl CameraCull {
     }
 
     /// The columns `lo..hi` of row `py` whose camera rays may reach a bounded object, or
-    /// `None` when every pixel's may (nothing is culled): pixel `px` of the row is in it
-    /// exactly when [`Self::reaches`] says so, `px.wrapping_sub(lo) < hi.wrapping_sub(lo)`.
+    /// `None` when every pixel's may (nothing is culled): pixel `px` of the row may when
+    /// [`in_span`] says so.
     #[inline(always)]
     #[must_use]
     pub fn span(&self, py: u32) -> Option<(u32, u32)> {
@@ -265,10 +265,7 @@ impl CameraCull {
     #[inline(always)]
     #[must_use]
     pub fn reaches(&self, px: u32, py: u32) -> bool {
-        match self.rows.get(py as usize) {
-            Some(&(lo, hi)) => px.wrapping_sub(lo) < hi.wrapping_sub(lo),
-            None => true,
-        }
+        in_span(self.span(py), px)
     }
 
     /// How many pixels of an image `width` wide are culled.
@@ -285,6 +282,14 @@ impl CameraCull {
     pub fn culls(&self) -> bool {
         !self.rows.is_empty()
     }
+}
+
+/// Whether column `px` is in a row's `span` ([`CameraCull::span`]): `lo <= px < hi`, or
+/// any column when the row is not culled.
+#[inline(always)]
+#[must_use]
+pub fn in_span(span: Option<(u32, u32)>, px: u32) -> bool {
+    span.is_none_or(|(lo, hi)| px.wrapping_sub(lo) < hi.wrapping_sub(lo))
 }
 
 /// The film points `(x, y)` of the corners of the bounded box, inflated to hold every
@@ -831,24 +836,11 @@ mod tests {
         let cull = Cull::new::<Robust>(&objects, &[], &beside, &xs, &ys, true);
         assert!(!cull.camera.culls());
         // From outside, with every corner in front: culled.
-        let cull = Cull::new::<Robust>(
-            &objects,
-            &[point(Vec3::splat(9.0))],
-            &cam(Vec3::Z * 9.0),
-            &xs,
-            &ys,
-            true,
-        );
+        let (lit, outside) = ([point(Vec3::splat(9.0))], cam(Vec3::Z * 9.0));
+        let cull = Cull::new::<Robust>(&objects, &lit, &outside, &xs, &ys, true);
         assert!(cull.camera.culls() && cull.shadow.cones() == 1);
         // Kernels with textbook primitive tests are not bounded here.
-        let cull = Cull::new::<Naive>(
-            &objects,
-            &[point(Vec3::splat(9.0))],
-            &cam(Vec3::Z * 9.0),
-            &xs,
-            &ys,
-            true,
-        );
+        let cull = Cull::new::<Naive>(&objects, &lit, &outside, &xs, &ys, true);
         assert!(!cull.camera.culls() && cull.shadow.cones() == 0);
         // The eye inside a refractive sphere: no camera culling.
         let cull = Cull::new::<Robust>(&objects, &[], &cam(Vec3::Z * 9.0), &xs, &ys, false);

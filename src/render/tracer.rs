@@ -197,6 +197,13 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         scratch: &mut Scratch,
     ) {
         let mut linear = linear.chunks_exact_mut(3);
+        // A pixel's colour into its three bytes and, when kept, its linear colour.
+        let mut put = |out: &mut [u8], c: Vec3| {
+            out.copy_from_slice(&encoder.encode_rgb(c));
+            if let Some(l) = linear.next() {
+                l.copy_from_slice(&c.to_array());
+            }
+        };
         let pixels = row.chunks_exact_mut(3);
         let columns = self
             .film_columns
@@ -209,23 +216,16 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             for ((px, out), &column) in (x0..).zip(pixels).zip(columns) {
                 // As `Self::pixel` with the film tables: the same ray, the same sum and
                 // mean of one sample, so the same bits.
-                let bounded = span.is_none_or(|(lo, hi)| px.wrapping_sub(lo) < hi.wrapping_sub(lo));
+                let bounded = super::cull::in_span(span, px);
                 let ray = camera.ray_through(column, film_row);
                 let c =
                     (Vec3::ZERO + self.trace_camera(&ray, bounded, counts, scratch).to_vec()) / 1.0;
-                out.copy_from_slice(&encoder.encode_rgb(c));
-                if let Some(l) = linear.next() {
-                    l.copy_from_slice(&c.to_array());
-                }
+                put(out, c);
             }
             return;
         }
         for (px, out) in (x0..).zip(pixels) {
-            let c = self.pixel(px, py, counts, scratch);
-            out.copy_from_slice(&encoder.encode_rgb(c));
-            if let Some(l) = linear.next() {
-                l.copy_from_slice(&c.to_array());
-            }
+            put(out, self.pixel(px, py, counts, scratch));
         }
     }
 
