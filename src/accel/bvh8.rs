@@ -18,6 +18,7 @@ use super::simd8::{self, BoxTest, NearestPacks, PackLeaves, Query8, Sse};
 use super::tri_pack::PackFrame;
 use crate::geom::numerics::Kernel;
 use crate::geom::{Aabb, RayQuery};
+use glam::Vec3;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -789,6 +790,49 @@ impl Bvh8 {
                     n.child[lane] = f(i as u32, lane, n.child[lane], n.count[lane]);
                 }
             }
+        }
+    }
+
+    /// Boxes whose union holds every item of the tree: the children of the deepest level
+    /// of the tree with at most `max` of them (a leaf child met on the way down stays one
+    /// box), or the tree's own box when even the root's children are more than `max`.
+    /// Each is a child box as the traversal tests it, so it holds the child's items.
+    pub(crate) fn cut(&self, max: usize) -> Vec<Aabb> {
+        let (root, root_count) = self.root;
+        if root_count == EMPTY {
+            return Vec::new();
+        }
+        // A level of the tree: each child's box and, for an inner child, its node.
+        let mut level = vec![(self.bounds, (root_count == 0).then_some(root))];
+        loop {
+            let opened: usize = level
+                .iter()
+                .map(|(_, inner)| {
+                    inner.map_or(1, |i| {
+                        let n = &self.nodes[i as usize];
+                        n.count.iter().filter(|&&c| c != EMPTY).count()
+                    })
+                })
+                .sum();
+            if opened == level.len() || opened > max {
+                return level.into_iter().map(|(b, _)| b).collect();
+            }
+            let mut next = Vec::with_capacity(opened);
+            for (b, inner) in level {
+                let Some(i) = inner else {
+                    next.push((b, None));
+                    continue;
+                };
+                let n = &self.nodes[i as usize];
+                for lane in (0..8).filter(|&lane| n.count[lane] != EMPTY) {
+                    let child = Aabb::new(
+                        Vec3::new(n.bounds[0][lane], n.bounds[1][lane], n.bounds[2][lane]),
+                        Vec3::new(n.bounds[3][lane], n.bounds[4][lane], n.bounds[5][lane]),
+                    );
+                    next.push((child, (n.count[lane] == 0).then_some(n.child[lane])));
+                }
+            }
+            level = next;
         }
     }
 

@@ -70,6 +70,13 @@ impl MeshBvh {
         self.tree.bounds()
     }
 
+    /// Boxes whose union holds every triangle of the mesh, at most `max` of them (the
+    /// tree's box when its root has more children): [`Bvh8::cut`].
+    #[must_use]
+    pub(super) fn cut(&self, max: usize) -> Vec<crate::geom::Aabb> {
+        self.tree.cut(max)
+    }
+
     /// The number of packs.
     #[must_use]
     pub fn pack_count(&self) -> usize {

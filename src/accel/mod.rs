@@ -256,6 +256,14 @@ impl Accel {
         self.stats.clone()
     }
 
+    /// For object `object`, if it is a mesh with a tree: boxes whose union holds every one
+    /// of its triangles, at most `max` of them, from the top levels of its tree
+    /// ([`bvh8::Bvh8::cut`]); `None` for any other object.
+    #[must_use]
+    pub fn pieces(&self, object: usize, max: usize) -> Option<Vec<Aabb>> {
+        self.mesh_bvhs.get(object)?.as_ref().map(|t| t.cut(max))
+    }
+
     /// The nearest hit of `ray` in `[t_min, t_max]`, exactly as testing every object (and
     /// every triangle) would find it.
     ///

@@ -35,6 +35,7 @@
 //! wide, a non-finite box, an instance whose map is badly conditioned) culls nothing.
 
 use super::Camera;
+use crate::accel::Accel;
 use crate::geom::Shape;
 use crate::geom::numerics::Kernel;
 use crate::geom::robust::next_float_down;
@@ -49,6 +50,12 @@ const SLOP: f64 = 1.0 / 65536.0;
 /// Instances whose map's condition number (infinity norm) exceeds this are not bounded:
 /// nothing is culled.
 const MAX_INSTANCE_CONDITION: f64 = 64.0;
+
+/// A mesh's pieces ([`Accel::pieces`]): at most this many boxes from its tree.
+const MESH_PIECES: usize = 4096;
+
+/// With more pieces than this in all (many objects), the bounded box is the one piece.
+const MAX_PIECES: usize = 16_384;
 
 /// At most this many point lights get a cone (the ray finds its light's cone by a linear
 /// search on the light's position); shadow rays to the others are not culled.
@@ -65,6 +72,9 @@ struct Bounded {
     /// The instances' scales: (`|M|`, `|M^-1|`, the largest object-space coordinate
     /// magnitude, `|offset|`), infinity norms.
     instances: Vec<[f64; 4]>,
+    /// Boxes inside `lo..hi` whose union holds every bounded primitive: each mesh's
+    /// top-level tree boxes ([`Accel::pieces`]), every other object's box.
+    pieces: Vec<(DVec3, DVec3)>,
 }
 
 /// What the scene's bounded objects are, for culling.
@@ -86,11 +96,13 @@ fn norm_inf(m: DMat3) -> f64 {
 }
 
 impl Extent {
-    fn of(objects: &[Object]) -> Self {
+    /// The extent of `objects`, with each mesh's pieces from `accel` (its trees), if given.
+    fn of(objects: &[Object], accel: Option<&Accel>) -> Self {
         let mut lo = DVec3::INFINITY;
         let mut hi = DVec3::NEG_INFINITY;
         let mut instances = Vec::new();
-        for o in objects {
+        let mut pieces = Vec::new();
+        for (i, o) in objects.iter().enumerate() {
             if !o.shape.is_bounded() {
                 continue;
             }
@@ -103,6 +115,14 @@ impl Extent {
             }
             lo = lo.min(b.min.as_dvec3());
             hi = hi.max(b.max.as_dvec3());
+            match accel.and_then(|a| a.pieces(i, MESH_PIECES)) {
+                Some(p) => pieces.extend(
+                    p.iter()
+                        .filter(|p| !p.is_empty())
+                        .map(|p| (p.min.as_dvec3(), p.max.as_dvec3())),
+                ),
+                None => pieces.push((b.min.as_dvec3(), b.max.as_dvec3())),
+            }
             if let Shape::Instance(inst) = &o.shape {
                 let m = inst.transform.matrix();
                 let m_inv = m.inverse();
@@ -120,11 +140,15 @@ impl Extent {
         if lo.x > hi.x {
             return Extent::Nothing;
         }
+        if pieces.len() > MAX_PIECES {
+            pieces = vec![(lo, hi)];
+        }
         Extent::Box(Bounded {
             lo,
             hi,
             magnitude: lo.abs().max(hi.abs()).length(),
             instances,
+            pieces,
         })
     }
 }
@@ -143,14 +167,7 @@ impl Bounded {
     }
 
     fn corners(&self, r: f64) -> [DVec3; 8] {
-        let (lo, hi) = (self.lo - DVec3::splat(r), self.hi + DVec3::splat(r));
-        std::array::from_fn(|k| {
-            DVec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            )
-        })
+        box_corners(self.lo, self.hi, r)
     }
 
     /// The farthest corner's distance from `p`.
@@ -160,6 +177,19 @@ impl Bounded {
             .map(|c| (*c - p).length())
             .fold(0.0, f64::max)
     }
+}
+
+/// The corners of the box `lo..hi` inflated by `r` (bit 0 of the index: x from `hi`, bit
+/// 1: y, bit 2: z).
+fn box_corners(lo: DVec3, hi: DVec3, r: f64) -> [DVec3; 8] {
+    let (lo, hi) = (lo - DVec3::splat(r), hi + DVec3::splat(r));
+    std::array::from_fn(|k| {
+        DVec3::new(
+            if k & 1 == 0 { lo.x } else { hi.x },
+            if k & 2 == 0 { lo.y } else { hi.y },
+            if k & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
 }
 
 /// Whether kernel `K`'s primitive tests are the robust ones the bounds here are made for.
@@ -186,6 +216,7 @@ impl Cull {
     #[allow(clippy::too_many_arguments)]
     pub fn new<K: Kernel>(
         objects: &[Object],
+        accel: Option<&Accel>,
         lights: &[Light],
         camera: &Camera,
         columns: &[(f64, f64)],
@@ -195,7 +226,7 @@ impl Cull {
         if !kernel_is_bounded::<K>() {
             return Self::default();
         }
-        let extent = Extent::of(objects);
+        let extent = Extent::of(objects, accel);
         Self {
             camera: if camera_rays {
                 CameraCull::new(&extent, camera, columns, rows)
@@ -207,57 +238,139 @@ impl Cull {
     }
 }
 
-/// Which pixels' camera rays may reach a bounded object: per row, a span of columns.
+/// Which pixels' camera rays may reach a bounded object: a bit per pixel.
 #[derive(Debug, Clone, Default)]
 pub struct CameraCull {
-    /// Row `py`'s columns `lo..hi` may reach one; the others cannot. Empty: no culling.
-    rows: Vec<(u32, u32)>,
+    /// Row `py`'s bits are words `py * words..(py + 1) * words`; bit `px % 64` of word
+    /// `px / 64` is set when pixel `px`'s camera rays may reach one. Empty: no culling.
+    bits: Vec<u64>,
+    words: usize,
 }
 
 impl CameraCull {
     fn new(extent: &Extent, camera: &Camera, columns: &[(f64, f64)], rows: &[(f64, f64)]) -> Self {
+        let words = columns.len().div_ceil(64);
         let bounded = match extent {
             Extent::Nothing => {
                 return Self {
-                    rows: vec![(0, 0); rows.len()],
+                    bits: vec![0; words * rows.len()],
+                    words,
                 };
             }
             Extent::Unbounded => return Self::default(),
             Extent::Box(b) => b,
         };
-        let Some(hull) = film_hull(bounded, camera, columns, rows) else {
+        let Some(film) = FilmMap::new(bounded, camera, columns, rows) else {
+            return Self::default();
+        };
+        let Some(hull) = film.project(bounded.corners(film.r)) else {
             return Self::default();
         };
         let (width, height) = (columns.len() as f64, rows.len() as f64);
-        let extreme = hull
-            .iter()
-            .map(|p| p[0].abs().max(p[1].abs()))
-            .fold(0.0, f64::max);
         // A pixel, and room for the f64 rounding of the projection.
-        let mx = 1.0 / width + 1e-9 * (1.0 + extreme);
-        let my = 1.0 / height + 1e-9 * (1.0 + extreme);
-        let spans = rows
+        let margin = |points: &[[f64; 2]]| {
+            let extreme = points
+                .iter()
+                .map(|p| p[0].abs().max(p[1].abs()))
+                .fold(0.0, f64::max);
+            (
+                1.0 / width + 1e-9 * (1.0 + extreme),
+                1.0 / height + 1e-9 * (1.0 + extreme),
+            )
+        };
+        let (mx, my) = margin(&hull);
+        let columns_in = |x0: f64, x1: f64| {
+            let lo = columns.partition_point(|c| c.1 < x0);
+            let hi = columns.partition_point(|c| c.0 <= x1).max(lo);
+            (lo, hi)
+        };
+        // Per row, the columns of the projection of the whole bounded box.
+        let spans: Vec<(usize, usize)> = rows
             .iter()
             .map(|&(y0, y1)| {
-                let Some((x0, x1)) = band_range(&hull, y0 - my, y1 + my) else {
-                    return (0, 0);
-                };
-                let (x0, x1) = (x0 - mx, x1 + mx);
-                let lo = columns.partition_point(|c| c.1 < x0);
-                let hi = columns.partition_point(|c| c.0 <= x1).max(lo);
-                (lo as u32, hi as u32)
+                band_range(&hull, y0 - my, y1 + my)
+                    .map_or((0, 0), |(x0, x1)| columns_in(x0 - mx, x1 + mx))
             })
             .collect();
-        Self { rows: spans }
+        let mut cull = Self {
+            bits: vec![0; words * rows.len()],
+            words,
+        };
+        // Each piece's projection, a rectangle on the film, within the box's spans; if a
+        // piece cannot be projected, the box's spans alone.
+        let ordered = |v: &[(f64, f64)]| v.windows(2).all(|p| p[0].0 <= p[1].0 && p[0].1 <= p[1].1);
+        let rectangles: Option<Vec<_>> =
+            if bounded.pieces.len() > 1 && ordered(rows) && ordered(columns) {
+                bounded
+                    .pieces
+                    .iter()
+                    .map(|&(lo, hi)| {
+                        let points = film.project(box_corners(lo, hi, film.r))?;
+                        let (mx, my) = margin(&points);
+                        let (mut x0, mut x1, mut y0, mut y1) = (
+                            f64::INFINITY,
+                            f64::NEG_INFINITY,
+                            f64::INFINITY,
+                            f64::NEG_INFINITY,
+                        );
+                        for p in points {
+                            (x0, x1) = (x0.min(p[0]), x1.max(p[0]));
+                            (y0, y1) = (y0.min(p[1]), y1.max(p[1]));
+                        }
+                        let (c0, c1) = columns_in(x0 - mx, x1 + mx);
+                        let r0 = rows.partition_point(|r| r.1 < y0 - my);
+                        let r1 = rows.partition_point(|r| r.0 <= y1 + my).max(r0);
+                        Some((c0, c1, r0, r1))
+                    })
+                    .collect()
+            } else {
+                None
+            };
+        match rectangles {
+            Some(rectangles) => {
+                for (c0, c1, r0, r1) in rectangles {
+                    for (py, &(lo, hi)) in spans.iter().enumerate().take(r1).skip(r0) {
+                        cull.set(py, c0.max(lo), c1.min(hi));
+                    }
+                }
+            }
+            None => {
+                for (py, &(lo, hi)) in spans.iter().enumerate() {
+                    cull.set(py, lo, hi);
+                }
+            }
+        }
+        cull
     }
 
-    /// The columns `lo..hi` of row `py` whose camera rays may reach a bounded object, or
-    /// `None` when every pixel's may (nothing is culled): pixel `px` of the row may when
-    /// [`in_span`] says so.
+    /// Sets the bits of columns `lo..hi` of row `py`.
+    fn set(&mut self, py: usize, lo: usize, hi: usize) {
+        let row = &mut self.bits[py * self.words..(py + 1) * self.words];
+        let mut px = lo;
+        while px < hi {
+            let (word, bit) = (px / 64, px % 64);
+            let n = (hi - px).min(64 - bit);
+            let ones = if n == 64 {
+                u64::MAX
+            } else {
+                ((1u64 << n) - 1) << bit
+            };
+            row[word] |= ones;
+            px += n;
+        }
+    }
+
+    /// The bits of row `py` (bit `px % 64` of word `px / 64` set when pixel `px`'s camera
+    /// rays may reach a bounded object), or `None` when every pixel's may (nothing is
+    /// culled): pixel `px` of the row may when [`in_row`] says so.
     #[inline(always)]
     #[must_use]
-    pub fn span(&self, py: u32) -> Option<(u32, u32)> {
-        self.rows.get(py as usize).copied()
+    pub fn row(&self, py: u32) -> Option<&[u64]> {
+        if self.bits.is_empty() {
+            return None;
+        }
+        let start = py as usize * self.words;
+        Some(self.bits.get(start..start + self.words).unwrap_or(&[]))
     }
 
     /// Whether a camera ray of pixel `(px, py)` may reach a bounded object (always, when
@@ -265,84 +378,100 @@ impl CameraCull {
     #[inline(always)]
     #[must_use]
     pub fn reaches(&self, px: u32, py: u32) -> bool {
-        in_span(self.span(py), px)
+        in_row(self.row(py), px)
     }
 
     /// How many pixels of an image `width` wide are culled.
     #[must_use]
     pub fn culled_pixels(&self, width: usize) -> usize {
-        self.rows
-            .iter()
-            .map(|&(lo, hi)| width - (hi - lo) as usize)
-            .sum()
+        let rows = self.bits.len().checked_div(self.words).unwrap_or(0);
+        let set: usize = self.bits.iter().map(|w| w.count_ones() as usize).sum();
+        width * rows - set
     }
 
     /// Whether any pixel is culled (for tests and statistics).
     #[must_use]
     pub fn culls(&self) -> bool {
-        !self.rows.is_empty()
+        !self.bits.is_empty()
     }
 }
 
-/// Whether column `px` is in a row's `span` ([`CameraCull::span`]): `lo <= px < hi`, or
-/// any column when the row is not culled.
+/// Whether column `px` is set in a row's bits ([`CameraCull::row`]), or any column when
+/// the row is not culled.
 #[inline(always)]
 #[must_use]
-pub fn in_span(span: Option<(u32, u32)>, px: u32) -> bool {
-    span.is_none_or(|(lo, hi)| px.wrapping_sub(lo) < hi.wrapping_sub(lo))
+pub fn in_row(row: Option<&[u64]>, px: u32) -> bool {
+    row.is_none_or(|words| {
+        words
+            .get(px as usize / 64)
+            .is_some_and(|w| (w >> (px % 64)) & 1 != 0)
+    })
 }
 
-/// The film points `(x, y)` of the corners of the bounded box, inflated to hold every
-/// exact camera ray the full test could see a bounded hit on; `None` if a corner is not
-/// strictly in front of the eye or the film cannot be bounded.
-fn film_hull(
-    bounded: &Bounded,
-    camera: &Camera,
-    columns: &[(f64, f64)],
-    rows: &[(f64, f64)],
-) -> Option<[[f64; 2]; 8]> {
-    let (corner, across, down) = camera.film_frame();
-    let (corner, across, down) = (corner.as_dvec3(), across.as_dvec3(), down.as_dvec3());
-    let frame = DMat3::from_cols(corner, across, down);
-    let det = frame.determinant();
-    if !(det.is_finite() && det != 0.0) {
-        return None;
-    }
-    let to_film = frame.inverse();
-    // The f32 ray through film point (x, y) is `normalize(corner + across x + down y)`,
-    // three roundings and a normalisation off the exact direction: relative to the
-    // offset's length, at least the film's distance (`across` and `down` are orthogonal
-    // to the view axis), a few epsilons of `|corner| + |across x| + |down y|`.
-    let axis = across.cross(down).normalize();
-    let distance = corner.dot(axis).abs();
-    let span = |v: &[(f64, f64)]| {
-        v.iter()
-            .map(|c| c.0.abs().max(c.1.abs()))
-            .fold(0.0, f64::max)
-    };
-    let (xs, ys) = (span(columns), span(rows));
-    let offset = corner.length() + across.length() * xs + down.length() * ys;
-    let angle = SLOP * (offset / distance + 1.0);
-    if angle.is_nan() || angle > 1.0 / 256.0 {
-        return None;
-    }
-    let eye = camera.position().as_dvec3();
-    let reach = bounded.farthest(eye);
-    let slop = bounded.slop(eye.length(), reach);
-    let r = slop + 2.0 * angle * (reach + slop);
-    if !r.is_finite() {
-        return None;
-    }
-    let mut hull = [[0.0; 2]; 8];
-    for (p, c) in hull.iter_mut().zip(bounded.corners(r)) {
-        let q = to_film * (c - eye);
-        // `q.x` is the distance along the ray's offset: strictly in front, with room.
-        if !q.is_finite() || q.x <= q.length() * (1.0 / 1_048_576.0) {
+/// The map from the scene to the film of the exact camera rays, and how far to inflate a
+/// box so that it holds every exact camera ray the full test could see a bounded hit on.
+struct FilmMap {
+    to_film: DMat3,
+    eye: DVec3,
+    /// The inflation.
+    r: f64,
+}
+
+impl FilmMap {
+    /// `None` if the film cannot be bounded.
+    fn new(
+        bounded: &Bounded,
+        camera: &Camera,
+        columns: &[(f64, f64)],
+        rows: &[(f64, f64)],
+    ) -> Option<Self> {
+        let (corner, across, down) = camera.film_frame();
+        let (corner, across, down) = (corner.as_dvec3(), across.as_dvec3(), down.as_dvec3());
+        let frame = DMat3::from_cols(corner, across, down);
+        let det = frame.determinant();
+        if !(det.is_finite() && det != 0.0) {
             return None;
         }
-        *p = [q.y / q.x, q.z / q.x];
+        let to_film = frame.inverse();
+        // The f32 ray through film point (x, y) is `normalize(corner + across x + down y)`,
+        // three roundings and a normalisation off the exact direction: relative to the
+        // offset's length, at least the film's distance (`across` and `down` are orthogonal
+        // to the view axis), a few epsilons of `|corner| + |across x| + |down y|`.
+        let axis = across.cross(down).normalize();
+        let distance = corner.dot(axis).abs();
+        let span = |v: &[(f64, f64)]| {
+            v.iter()
+                .map(|c| c.0.abs().max(c.1.abs()))
+                .fold(0.0, f64::max)
+        };
+        let (xs, ys) = (span(columns), span(rows));
+        let offset = corner.length() + across.length() * xs + down.length() * ys;
+        let angle = SLOP * (offset / distance + 1.0);
+        if angle.is_nan() || angle > 1.0 / 256.0 {
+            return None;
+        }
+        let eye = camera.position().as_dvec3();
+        // The bounded box's farthest point bounds every piece's.
+        let reach = bounded.farthest(eye);
+        let slop = bounded.slop(eye.length(), reach);
+        let r = slop + 2.0 * angle * (reach + slop);
+        r.is_finite().then_some(Self { to_film, eye, r })
     }
-    Some(hull)
+
+    /// The film points `(x, y)` of `corners`; `None` if one is not strictly in front of
+    /// the eye.
+    fn project(&self, corners: [DVec3; 8]) -> Option<[[f64; 2]; 8]> {
+        let mut points = [[0.0; 2]; 8];
+        for (p, c) in points.iter_mut().zip(corners) {
+            let q = self.to_film * (c - self.eye);
+            // `q.x` is the distance along the ray's offset: strictly in front, with room.
+            if !q.is_finite() || q.x <= q.length() * (1.0 / 1_048_576.0) {
+                return None;
+            }
+            *p = [q.y / q.x, q.z / q.x];
+        }
+        Some(points)
+    }
 }
 
 /// The least and greatest x of the convex hull of `points` within `y0 <= y <= y1`, if it
@@ -633,7 +762,15 @@ mod tests {
                     Handedness::Right
                 },
             );
-            let cull = Cull::new::<Robust>(&objects, &[], &camera, &exact(&xs), &exact(&ys), true);
+            let cull = Cull::new::<Robust>(
+                &objects,
+                Some(&accel),
+                &[],
+                &camera,
+                &exact(&xs),
+                &exact(&ys),
+                true,
+            );
             cameras_culling += usize::from(cull.camera.culls());
             for (py, &y) in ys.iter().enumerate() {
                 for (px, &x) in xs.iter().enumerate() {
@@ -661,6 +798,114 @@ mod tests {
         );
     }
 
+    /// A torus about `center` (major radius `size`, minor `size / 4`, its axis `axis`) of
+    /// `2 * n * n` triangles: a mesh of several tree levels with a hole in its outline.
+    fn torus(center: Vec3, axis: Vec3, size: f32, n: usize) -> Mesh {
+        let axis = axis.normalize();
+        let (u, v) = axis.any_orthonormal_pair();
+        let point = |i: usize, j: usize| {
+            let (a, b) = (
+                std::f32::consts::TAU * (i % n) as f32 / n as f32,
+                std::f32::consts::TAU * (j % n) as f32 / n as f32,
+            );
+            let ring = u * a.cos() + v * a.sin();
+            center + ring * size * (1.0 + 0.25 * b.cos()) + axis * size * 0.25 * b.sin()
+        };
+        let mut tris = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let (p, q, r, s) = (
+                    point(i, j),
+                    point(i + 1, j),
+                    point(i + 1, j + 1),
+                    point(i, j + 1),
+                );
+                tris.push(Triangle::new(p, q, r));
+                tris.push(Triangle::new(p, r, s));
+            }
+        }
+        Mesh::new(tris)
+    }
+
+    /// With a mesh's pieces (its tree's top boxes), culled camera rays still find no hit,
+    /// and more pixels are culled than with the mesh's box alone: tori of 1,800 and
+    /// 20,000 triangles at scales from 1e-4 to 1e4, near the origin and 1e5 away, seen
+    /// from near and far, face on (the hole culled) and at random angles.
+    #[test]
+    fn pieces_cull_inside_the_box_and_stay_conservative() {
+        let mut rng = Rng::seeded(0x7025);
+        let (w, h) = (64u32, 48u32);
+        let (xs, ys) = (exact(&centres(w)), exact(&centres(h)));
+        let mut scratch = Scratch::default();
+        let (mut with_pieces, mut box_only, mut hits, mut culling) = (0, 0, 0usize, 0);
+        for case in 0..36 {
+            let scale = [1e-4f32, 1.0, 1e4][case % 3];
+            let center = if case % 4 == 3 {
+                Vec3::new(1e5, -3e4, 2e4)
+            } else {
+                rng.unit().as_vec3() * scale
+            };
+            let axis = if case % 2 == 0 {
+                Vec3::Z
+            } else {
+                rng.unit().as_vec3()
+            };
+            let n = if case % 6 < 3 { 30 } else { 100 };
+            let mut objects = vec![object(Shape::Mesh(torus(center, axis, scale, n)))];
+            let accel = Accel::build(&mut objects, SplitMethod::Sah);
+            let eye = if case % 2 == 0 {
+                center + Vec3::Z * (logu(&mut rng, 2.5, 40.0) as f32 * scale)
+            } else {
+                center + rng.unit().as_vec3() * (logu(&mut rng, 2.5, 40.0) as f32 * scale)
+            };
+            let film = logu(&mut rng, 0.5, 1.5) as f32;
+            let camera = Camera::new(
+                eye,
+                center,
+                Vec3::Y,
+                1.0,
+                film,
+                film * 0.75,
+                Handedness::Left,
+            );
+            let cull = Cull::new::<Robust>(&objects, Some(&accel), &[], &camera, &xs, &ys, true);
+            let coarse = Cull::new::<Robust>(&objects, None, &[], &camera, &xs, &ys, true);
+            // Far from the origin at small scales the margins may swallow the view.
+            culling += usize::from(cull.camera.culls());
+            assert_eq!(cull.camera.culls(), coarse.camera.culls(), "case {case}");
+            for py in 0..h {
+                for px in 0..w {
+                    let reaches = cull.camera.reaches(px, py);
+                    // The pieces only take pixels away from the box's projection.
+                    assert!(!reaches || coarse.camera.reaches(px, py), "case {case}");
+                    let ray = camera.ray(xs[px as usize].0 as f32, ys[py as usize].0 as f32);
+                    let hit = accel.intersect::<Robust>(
+                        &objects,
+                        &ray,
+                        super::super::tracer::T_MIN_PRIMARY,
+                        f32::INFINITY,
+                        &mut scratch,
+                    );
+                    hits += usize::from(hit.is_some());
+                    assert!(
+                        reaches || hit.is_none(),
+                        "case {case}, pixel ({px}, {py}): {hit:?}"
+                    );
+                }
+            }
+            with_pieces += cull.camera.culled_pixels(w as usize);
+            box_only += coarse.camera.culled_pixels(w as usize);
+        }
+        let all = 36 * (w * h) as usize;
+        assert!(culling > 24, "{culling} of 36 cameras cull");
+        assert!(hits > all / 20, "{hits} hits of {all}");
+        // Face on, the hole alone is about a tenth of the box's outline.
+        assert!(
+            with_pieces > box_only + all / 20,
+            "{with_pieces} culled with pieces, {box_only} with the box"
+        );
+    }
+
     /// With a sampling footprint (jittered or several samples per pixel): every point of
     /// a culled pixel's footprint misses.
     #[test]
@@ -683,7 +928,15 @@ mod tests {
             let (objects, accel) = random_objects(&mut rng, Vec3::ZERO, 1.0);
             let eye = rng.unit().as_vec3() * rng.range(2.0, 8.0) as f32;
             let camera = Camera::new(eye, Vec3::ZERO, Vec3::Y, 1.0, 1.2, 0.9, Handedness::Left);
-            let cull = Cull::new::<Robust>(&objects, &[], &camera, &foot(w), &foot(h), true);
+            let cull = Cull::new::<Robust>(
+                &objects,
+                Some(&accel),
+                &[],
+                &camera,
+                &foot(w),
+                &foot(h),
+                true,
+            );
             for py in 0..h {
                 for px in 0..w {
                     if cull.camera.reaches(px, py) {
@@ -741,7 +994,8 @@ mod tests {
                 1.0,
                 Handedness::Left,
             );
-            let cull = Cull::new::<Robust>(&objects, &lights, &camera, &[], &[], true);
+            let cull =
+                Cull::new::<Robust>(&objects, Some(&accel), &lights, &camera, &[], &[], true);
             cones += cull.shadow.cones();
             for i in 0..300 {
                 let origin = match i % 3 {
@@ -809,8 +1063,15 @@ mod tests {
             Vec3::new(1.0 + 1e-6, 0.0, 0.0),
             Vec3::new(0.999_999, -1.0, 1.0),
         ] {
-            let cull =
-                Cull::new::<Robust>(&objects, &[point(p)], &cam(Vec3::Z * 9.0), &[], &[], true);
+            let cull = Cull::new::<Robust>(
+                &objects,
+                None,
+                &[point(p)],
+                &cam(Vec3::Z * 9.0),
+                &[],
+                &[],
+                true,
+            );
             assert_eq!(cull.shadow.cones(), 0, "{p}");
         }
         let (xs, ys) = (exact(&centres(8)), exact(&centres(6)));
@@ -820,7 +1081,7 @@ mod tests {
             Vec3::new(1.0, 0.0, 0.0),
             Vec3::new(0.0, 0.0, 1.0 + 1e-6),
         ] {
-            let cull = Cull::new::<Robust>(&objects, &[], &cam(eye), &xs, &ys, true);
+            let cull = Cull::new::<Robust>(&objects, None, &[], &cam(eye), &xs, &ys, true);
             assert!(!cull.camera.culls(), "{eye}");
         }
         // Beside the box, looking past it: corners behind the eye.
@@ -833,17 +1094,17 @@ mod tests {
             0.75,
             Handedness::Left,
         );
-        let cull = Cull::new::<Robust>(&objects, &[], &beside, &xs, &ys, true);
+        let cull = Cull::new::<Robust>(&objects, None, &[], &beside, &xs, &ys, true);
         assert!(!cull.camera.culls());
         // From outside, with every corner in front: culled.
         let (lit, outside) = ([point(Vec3::splat(9.0))], cam(Vec3::Z * 9.0));
-        let cull = Cull::new::<Robust>(&objects, &lit, &outside, &xs, &ys, true);
+        let cull = Cull::new::<Robust>(&objects, None, &lit, &outside, &xs, &ys, true);
         assert!(cull.camera.culls() && cull.shadow.cones() == 1);
         // Kernels with textbook primitive tests are not bounded here.
-        let cull = Cull::new::<Naive>(&objects, &lit, &outside, &xs, &ys, true);
+        let cull = Cull::new::<Naive>(&objects, None, &lit, &outside, &xs, &ys, true);
         assert!(!cull.camera.culls() && cull.shadow.cones() == 0);
         // The eye inside a refractive sphere: no camera culling.
-        let cull = Cull::new::<Robust>(&objects, &[], &cam(Vec3::Z * 9.0), &xs, &ys, false);
+        let cull = Cull::new::<Robust>(&objects, None, &[], &cam(Vec3::Z * 9.0), &xs, &ys, false);
         assert!(!cull.camera.culls());
     }
 
@@ -863,6 +1124,7 @@ mod tests {
         let (xs, ys) = (exact(&centres(5)), exact(&centres(3)));
         let cull = Cull::new::<Robust>(
             &[plane],
+            None,
             &[point(Vec3::Y)],
             &cam(Vec3::Z * 4.0),
             &xs,
@@ -909,7 +1171,7 @@ mod tests {
                     point(p)
                 });
             }
-            let extent = Extent::of(&objects);
+            let extent = Extent::of(&objects, None);
             let shadow = ShadowCull::new(&extent, &lights);
             cased[usize::from(shadow.cones() > 0) + usize::from(shadow.cones() >= MAX_CONES)] += 1;
             for (index, light) in lights.iter().enumerate() {

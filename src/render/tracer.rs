@@ -126,7 +126,7 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         } else {
             None
         };
-        let cull = cull_for::<K>(scene, &sampler, !film_columns.is_empty(), eye_inside);
+        let cull = cull_for::<K>(scene, accel, &sampler, !film_columns.is_empty(), eye_inside);
         Self {
             scene,
             accel,
@@ -212,11 +212,11 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             (&self.adaptive, self.film_rows.get(py as usize), columns)
         {
             let camera = &self.scene.camera;
-            let span = self.cull.camera.span(py);
+            let culled = self.cull.camera.row(py);
             for ((px, out), &column) in (x0..).zip(pixels).zip(columns) {
                 // As `Self::pixel` with the film tables: the same ray, the same sum and
                 // mean of one sample, so the same bits.
-                let bounded = super::cull::in_span(span, px);
+                let bounded = super::cull::in_row(culled, px);
                 let ray = camera.ray_through(column, film_row);
                 let c =
                     (Vec3::ZERO + self.trace_camera(&ray, bounded, counts, scratch).to_vec()) / 1.0;
@@ -369,6 +369,7 @@ fn film_tables(
 /// the eye inside a refractive sphere.
 fn cull_for<K: Kernel>(
     scene: &Scene,
+    accel: &Accel,
     sampler: &Sampler,
     fixed: bool,
     eye_inside: Option<u32>,
@@ -397,6 +398,7 @@ fn cull_for<K: Kernel>(
     };
     super::cull::Cull::new::<K>(
         &scene.objects,
+        Some(accel),
         &scene.lights,
         &scene.camera,
         &columns,
