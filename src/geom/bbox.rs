@@ -102,6 +102,12 @@ impl Aabb {
         2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
     }
 
+    /// Whether `other` lies inside this box (boundaries included).
+    #[must_use]
+    pub fn contains_box(&self, other: &Aabb) -> bool {
+        other.min.cmpge(self.min).all() && other.max.cmple(self.max).all()
+    }
+
     /// Whether `p` lies inside the box or on its boundary.
     #[inline]
     #[must_use]

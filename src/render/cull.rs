@@ -4,9 +4,15 @@
 //! Everything but a plane has a box; the union of those boxes is the *bounded box* `B`.
 //! Once per render, two conservative maps are made of it:
 //!
-//! - [`CameraCull`]: `B`, inflated, projected onto the film. The camera rays of a pixel
-//!   whose sample footprint lies outside the projection (by a pixel and more) cannot reach
-//!   `B`, and test the planes alone ([`Accel::intersect_planes`]).
+//! - [`CameraCull`]: a bit per pixel. `B`, inflated, is projected onto the film; so is
+//!   each of the *pieces* of `B`, boxes whose union holds every bounded primitive (each
+//!   mesh's top tree boxes, [`Accel::pieces`], and every other object's box), inflated
+//!   alike, each as the rectangle around its projection. The camera rays of a pixel whose
+//!   sample footprint lies outside the projection of `B`, or outside every piece's
+//!   rectangle (by a pixel and more), cannot reach a bounded primitive, and test the
+//!   planes alone ([`Accel::intersect_planes`]). The pieces take the pixels between a
+//!   model's outline and its box's (on the bench bunny, 139,000 of the 163,000 camera
+//!   rays that entered its tree and missed).
 //! - [`ShadowCull`]: for each point light, a circular cone with its apex at the light that
 //!   holds `B`, inflated. A shadow ray runs from a surface point to the light; if the
 //!   direction from the light to the point lies outside the cone, the segment cannot meet
@@ -28,8 +34,10 @@
 //! from the surface point to the light) by a few epsilons of its direction times the
 //! distance travelled, again covered by [`SLOP`]. So `B` inflated by the sum of those
 //! terms holds a point of the *exact* ray or segment whenever the full test could report
-//! a bounded hit, and the maps are made for the exact rays of that inflated box: in f64,
-//! with a pixel (camera) or `2^-16` of the cosine (cones) more for the rounding of the map
+//! a bounded hit. Such a hit is that close to a primitive, and every primitive lies in a
+//! piece, so the piece that holds it, inflated by the same sum (made of `B`'s magnitudes,
+//! which bound each piece's), holds that point too. The maps are made for the exact rays
+//! of those inflated boxes: in f64, with a pixel (camera) or `2^-16` of the cosine (cones) more for the rounding of the map
 //! itself and of the per-ray test in f32. A map that cannot be bounded this way (a box
 //! corner not strictly in front of the eye, a light inside or beside the box, a film too
 //! wide, a non-finite box, an instance whose map is badly conditioned) culls nothing.
@@ -115,12 +123,17 @@ impl Extent {
             }
             lo = lo.min(b.min.as_dvec3());
             hi = hi.max(b.max.as_dvec3());
-            match accel.and_then(|a| a.pieces(i, MESH_PIECES)) {
-                Some(p) => pieces.extend(
-                    p.iter()
-                        .filter(|p| !p.is_empty())
-                        .map(|p| (p.min.as_dvec3(), p.max.as_dvec3())),
-                ),
+            // A mesh's tree's boxes, each inside the mesh's box (the trees are built from
+            // these objects; a tree that is not the object's gives none).
+            let tree = match (&o.shape, accel) {
+                (Shape::Mesh(_), Some(a)) => a
+                    .pieces(i, MESH_PIECES)
+                    .map(|p| p.into_iter().filter(|p| !p.is_empty()).collect::<Vec<_>>())
+                    .filter(|p| !p.is_empty() && p.iter().all(|p| b.contains_box(p))),
+                _ => None,
+            };
+            match tree {
+                Some(p) => pieces.extend(p.iter().map(|p| (p.min.as_dvec3(), p.max.as_dvec3()))),
                 None => pieces.push((b.min.as_dvec3(), b.max.as_dvec3())),
             }
             if let Shape::Instance(inst) = &o.shape {
