@@ -885,6 +885,39 @@ mod tests {
         v
     }
 
+    /// A cut of the tree ([`Bvh8::cut`]) holds every item in one of its boxes, has at most
+    /// the boxes asked for (or the tree's box alone), and is the leaves themselves when
+    /// more boxes than leaves are allowed: trees of 1 to 3,000 items, cuts of 1 to 10,000.
+    #[test]
+    fn cuts_hold_every_item() {
+        for n in [1usize, 3, 9, 64, 500, 3000] {
+            let b = boxes(n);
+            let mut bvh = Bvh::build(&b, SplitMethod::Sah);
+            let order = bvh.make_items_contiguous();
+            let items: Vec<Aabb> = order.iter().map(|&i| b[i as usize]).collect();
+            let tree = Bvh8::from_binary_filled(&bvh);
+            let leaves = leaf_lanes(&tree).len().max(1);
+            for max in [1usize, 7, 8, 60, 512, 10_000] {
+                let cut = tree.cut(max);
+                assert!(
+                    cut.len() <= max || cut == vec![*tree.bounds()],
+                    "{n} items, at most {max}: {} boxes",
+                    cut.len()
+                );
+                for (k, item) in items.iter().enumerate() {
+                    assert!(
+                        cut.iter().any(|c| c.contains_box(item)),
+                        "{n} items, at most {max}: item {k} in no box"
+                    );
+                }
+                if max >= leaves {
+                    assert_eq!(cut.len(), leaves, "{n} items, at most {max}");
+                }
+            }
+        }
+        assert!(Bvh8::default().cut(8).is_empty());
+    }
+
     /// The filled collapse of a large tree has fuller nodes: on the bunny (SAH) at least
     /// six children a node on average, against the greedy collapse's fewer.
     #[test]

@@ -731,6 +731,17 @@ mod tests {
         (0..n).map(|p| (p as f32 + 0.5) / n as f32).collect()
     }
 
+    /// The full test's nearest bounded hit of camera ray `ray`.
+    fn camera_hit(
+        objects: &[Object],
+        accel: &Accel,
+        ray: &Ray,
+        scratch: &mut Scratch,
+    ) -> Option<crate::geom::Intersection> {
+        let t_min = super::super::tracer::T_MIN_PRIMARY;
+        accel.intersect::<Robust>(objects, ray, t_min, f32::INFINITY, scratch)
+    }
+
     fn exact(v: &[f32]) -> Vec<(f64, f64)> {
         v.iter().map(|&x| (f64::from(x), f64::from(x))).collect()
     }
@@ -788,13 +799,7 @@ mod tests {
             for (py, &y) in ys.iter().enumerate() {
                 for (px, &x) in xs.iter().enumerate() {
                     let ray = camera.ray(x, y);
-                    let hit = accel.intersect::<Robust>(
-                        &objects,
-                        &ray,
-                        super::super::tracer::T_MIN_PRIMARY,
-                        f32::INFINITY,
-                        &mut scratch,
-                    );
+                    let hit = camera_hit(&objects, &accel, &ray, &mut scratch);
                     hits += usize::from(hit.is_some());
                     if !cull.camera.reaches(px as u32, py as u32) {
                         culled += 1;
@@ -892,13 +897,7 @@ mod tests {
                     // The pieces only take pixels away from the box's projection.
                     assert!(!reaches || coarse.camera.reaches(px, py), "case {case}");
                     let ray = camera.ray(xs[px as usize].0 as f32, ys[py as usize].0 as f32);
-                    let hit = accel.intersect::<Robust>(
-                        &objects,
-                        &ray,
-                        super::super::tracer::T_MIN_PRIMARY,
-                        f32::INFINITY,
-                        &mut scratch,
-                    );
+                    let hit = camera_hit(&objects, &accel, &ray, &mut scratch);
                     hits += usize::from(hit.is_some());
                     assert!(
                         reaches || hit.is_none(),
@@ -960,13 +959,7 @@ mod tests {
                         let x = (px as f32 + rng.range(-0.5, 1.0) as f32) / w as f32;
                         let y = (py as f32 + rng.range(-0.5, 1.0) as f32) / h as f32;
                         let ray = camera.ray(x, y);
-                        let hit = accel.intersect::<Robust>(
-                            &objects,
-                            &ray,
-                            f32::MIN_POSITIVE,
-                            f32::INFINITY,
-                            &mut scratch,
-                        );
+                        let hit = camera_hit(&objects, &accel, &ray, &mut scratch);
                         assert!(hit.is_none(), "case {case} ({px}, {py})");
                     }
                 }
