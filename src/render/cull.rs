@@ -109,7 +109,7 @@ impl Extent {
         let mut lo = DVec3::INFINITY;
         let mut hi = DVec3::NEG_INFINITY;
         let mut instances = Vec::new();
-        let mut pieces = Vec::new();
+        let (mut pieces, mut too_many) = (Vec::new(), false);
         for (i, o) in objects.iter().enumerate() {
             if !o.shape.is_bounded() {
                 continue;
@@ -123,18 +123,13 @@ impl Extent {
             }
             lo = lo.min(b.min.as_dvec3());
             hi = hi.max(b.max.as_dvec3());
-            // A mesh's tree's boxes, each inside the mesh's box (the trees are built from
-            // these objects; a tree that is not the object's gives none).
-            let tree = match (&o.shape, accel) {
-                (Shape::Mesh(_), Some(a)) => a
-                    .pieces(i, MESH_PIECES)
-                    .map(|p| p.into_iter().filter(|p| !p.is_empty()).collect::<Vec<_>>())
-                    .filter(|p| !p.is_empty() && p.iter().all(|p| b.contains_box(p))),
-                _ => None,
-            };
-            match tree {
-                Some(p) => pieces.extend(p.iter().map(|p| (p.min.as_dvec3(), p.max.as_dvec3()))),
-                None => pieces.push((b.min.as_dvec3(), b.max.as_dvec3())),
+            if !too_many {
+                pieces_of(o, i, b, accel, &mut pieces);
+                // Past `MAX_PIECES`, no more are gathered: the bounded box is the one piece.
+                if pieces.len() > MAX_PIECES {
+                    too_many = true;
+                    pieces = Vec::new();
+                }
             }
             if let Shape::Instance(inst) = &o.shape {
                 let m = inst.transform.matrix();
@@ -153,7 +148,7 @@ impl Extent {
         if lo.x > hi.x {
             return Extent::Nothing;
         }
-        if pieces.len() > MAX_PIECES {
+        if too_many {
             pieces = vec![(lo, hi)];
         }
         Extent::Box(Bounded {
@@ -163,6 +158,29 @@ impl Extent {
             instances,
             pieces,
         })
+    }
+}
+
+/// Pushes the pieces of object `o` (index `i`, box `b`) onto `pieces`: a mesh's tree's
+/// boxes, each inside the mesh's box (the trees are built from these objects; a tree that
+/// is not the object's gives none), else the object's box.
+fn pieces_of(
+    o: &Object,
+    i: usize,
+    b: crate::geom::Aabb,
+    accel: Option<&Accel>,
+    pieces: &mut Vec<(DVec3, DVec3)>,
+) {
+    let tree = match (&o.shape, accel) {
+        (Shape::Mesh(_), Some(a)) => a
+            .pieces(i, MESH_PIECES)
+            .map(|p| p.into_iter().filter(|p| !p.is_empty()).collect::<Vec<_>>())
+            .filter(|p| !p.is_empty() && p.iter().all(|p| b.contains_box(p))),
+        _ => None,
+    };
+    match tree {
+        Some(p) => pieces.extend(p.iter().map(|p| (p.min.as_dvec3(), p.max.as_dvec3()))),
+        None => pieces.push((b.min.as_dvec3(), b.max.as_dvec3())),
     }
 }
 
