@@ -37,10 +37,11 @@
 //! a bounded hit. Such a hit is that close to a primitive, and every primitive lies in a
 //! piece, so the piece that holds it, inflated by the same sum (made of `B`'s magnitudes,
 //! which bound each piece's), holds that point too. The maps are made for the exact rays
-//! of those inflated boxes: in f64, with a pixel (camera) or `2^-16` of the cosine (cones) more for the rounding of the map
-//! itself and of the per-ray test in f32. A map that cannot be bounded this way (a box
-//! corner not strictly in front of the eye, a light inside or beside the box, a film too
-//! wide, a non-finite box, an instance whose map is badly conditioned) culls nothing.
+//! of those inflated boxes: in f64, with a pixel (camera) or `2^-16` of the cosine (cones)
+//! more for the rounding of the map itself and of the per-ray test in f32. A map that
+//! cannot be bounded this way (a box corner not strictly in front of the eye, a light
+//! inside or beside the box, a film too wide, a non-finite box, an instance whose map is
+//! badly conditioned) culls nothing.
 
 use super::Camera;
 use crate::accel::Accel;
@@ -400,8 +401,9 @@ impl CameraCull {
         if self.bits.is_empty() {
             return None;
         }
+        // A row outside the image (never asked for) is not culled.
         let start = py as usize * self.words;
-        Some(self.bits.get(start..start + self.words).unwrap_or(&[]))
+        self.bits.get(start..start + self.words)
     }
 
     /// Whether a camera ray of pixel `(px, py)` may reach a bounded object (always, when
