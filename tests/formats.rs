@@ -130,3 +130,58 @@ fn exr_holds_the_linear_colours_before_quantising() {
         );
     }
 }
+
+/// The PNG encoded while rendering (`RenderOptions::stream_png`, which `ronray render`
+/// asks for when it writes a PNG) is byte for byte the PNG of the finished image, on
+/// any number of threads and for a region of the image, on scenes of several sizes
+/// (odd widths and heights among them; rows of one pixel; blocks of many short rows).
+#[test]
+fn the_png_encoded_while_rendering_is_the_finished_images() {
+    use ronray::accel::{Accel, SplitMethod};
+    use ronray::render::{Region, RenderOptions, render_region};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let path = Path::new("x.png");
+    for (scene, size) in [
+        ("scenes/stages/stage5-phong.ron", None),
+        ("scenes/stages/stage3-checkerboard.ron", Some((97, 61))),
+        ("scenes/stages/stage3-checkerboard.ron", Some((1, 700))),
+        ("scenes/stages/stage5-phong.ron", Some((1500, 3))),
+    ] {
+        let mut scene = ronray::scene::load(&root.join(scene))
+            .unwrap_or_else(|e| panic!("{scene}: {e:?}"))
+            .scene;
+        if let Some((w, h)) = size {
+            scene.image.width = w;
+            scene.image.height = h;
+        }
+        let (w, h) = (scene.image.width, scene.image.height);
+        let accel = Accel::build(&mut scene.objects, SplitMethod::default());
+        let regions = [
+            Region::full(w, h),
+            Region {
+                x0: w / 3,
+                y0: h / 4,
+                x1: w - w / 5,
+                y1: h - h / 3,
+            },
+        ];
+        for region in regions {
+            for threads in [1, 2, 3] {
+                let options = RenderOptions {
+                    threads: Some(threads),
+                    stream_png: true,
+                    ..RenderOptions::default()
+                };
+                let r = render_region(&scene, &accel, &options, region).unwrap();
+                let expect = r.image.to_png(path).unwrap();
+                assert!(
+                    r.png.as_deref() == Some(expect.as_slice()),
+                    "{w} x {h}, {region:?}, {threads} threads"
+                );
+            }
+        }
+        // Without being asked for, no PNG is made.
+        let r = render_region(&scene, &accel, &RenderOptions::default(), regions[0]).unwrap();
+        assert!(r.png.is_none());
+    }
+}

@@ -196,6 +196,7 @@ pub fn run(args: &RenderArgs) -> Outcome {
         progress,
         numerics: args.numerics,
         keep_linear: format.is_linear(),
+        stream_png: format == OutputFormat::Png,
     };
     let rendered = match super::guard::catch(|| render_region(&scene, &accel, &options, region)) {
         Ok(Ok(r)) => r,
@@ -212,7 +213,7 @@ pub fn run(args: &RenderArgs) -> Outcome {
 
     let t = Instant::now();
     let written = match sidecar {
-        Some(sidecar) => write_part(&rendered.image, &output, sidecar),
+        Some(sidecar) => write_part(rendered.picture(), &output, sidecar),
         None => write_picture(rendered.picture(), &output)
             .inspect(|()| crate::render::tile::remove_stale_sidecar(&output)),
     };

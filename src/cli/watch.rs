@@ -419,6 +419,7 @@ impl Watch<'_> {
             progress: false,
             numerics: self.args.numerics,
             keep_linear: self.format.is_linear(),
+            stream_png: false,
         };
         let full = scene.image;
         if let Some(preview) = preview_settings(full).filter(|_| !self.args.no_preview) {
@@ -434,6 +435,7 @@ impl Watch<'_> {
             let picture = Picture {
                 image: &image,
                 linear: linear.as_deref(),
+                png: None,
             };
             if self.write(picture, "preview") {
                 eprintln!(
@@ -455,6 +457,11 @@ impl Watch<'_> {
             }
             scene.image = full;
         }
+        // The full image's PNG, for the file or the live page, is encoded as it renders.
+        let options = RenderOptions {
+            stream_png: self.format == OutputFormat::Png || self.args.serve.is_some(),
+            ..options
+        };
         let Some(r) = self.render_or_report(&scene, &accel, &options) else {
             return Round {
                 files,
@@ -537,10 +544,10 @@ impl Watch<'_> {
             return false;
         }
         if self.args.serve.is_some() {
-            let png = if self.format == OutputFormat::Png {
-                Ok(bytes)
-            } else {
-                picture.image.to_png(&self.output)
+            let png = match picture.png {
+                _ if self.format == OutputFormat::Png => Ok(bytes),
+                Some(png) => Ok(png.to_vec()),
+                None => picture.image.to_png(&self.output),
             };
             if let Ok(png) = png {
                 let (w, h) = (picture.image.width, picture.image.height);

@@ -281,6 +281,7 @@ fn render_once(
         progress: false,
         numerics: setting.numerics(),
         keep_linear: false,
+        stream_png: false,
     };
     let (cpu0, wall0) = (cpu_now(), Instant::now());
     let r = crate::render::render(&scene, &accel, &options)?;

@@ -286,17 +286,27 @@ impl RgbImage {
     /// # Errors
     /// If the extension of `path` is not `.png`, or the encoder fails.
     pub fn png_bytes_for(&self, path: &Path) -> Result<Vec<u8>, RenderError> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        if ext.as_deref() != Some("png") {
-            return Err(RenderError::Unsupported {
-                path: path.to_path_buf(),
-                message: "only PNG output is supported; name the file *.png".into(),
-            });
-        }
+        check_png_path(path)?;
         self.to_png(path)
+    }
+}
+
+/// Checks that `path` names a PNG file (by its extension, in any case).
+///
+/// # Errors
+/// Unsupported, if the extension is not `.png`.
+pub fn check_png_path(path: &Path) -> Result<(), RenderError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref() == Some("png") {
+        Ok(())
+    } else {
+        Err(RenderError::Unsupported {
+            path: path.to_path_buf(),
+            message: "only PNG output is supported; name the file *.png".into(),
+        })
     }
 }
 

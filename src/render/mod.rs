@@ -12,6 +12,7 @@ pub(crate) mod error;
 pub(crate) mod image;
 pub mod limits;
 pub mod output;
+pub mod png_stream;
 pub mod progress;
 pub mod region;
 pub mod sampler;
@@ -63,6 +64,9 @@ pub struct RenderOptions {
     pub numerics: Numerics,
     /// Keep the linear colours before quantising (for OpenEXR output).
     pub keep_linear: bool,
+    /// Encode the image as PNG while it renders ([`png_stream`]), for a PNG file: the
+    /// same bytes as encoding it after, ready when the last row is traced.
+    pub stream_png: bool,
 }
 
 /// A finished render.
@@ -75,6 +79,9 @@ pub struct Rendered {
     /// The linear colours, `width * height * 3` channels in [0, 1], when
     /// [`RenderOptions::keep_linear`] asked for them.
     pub linear: Option<Vec<f32>>,
+    /// The image's PNG file, when [`RenderOptions::stream_png`] asked for it (the bytes
+    /// [`RgbImage::to_png`] gives).
+    pub png: Option<Vec<u8>>,
 }
 
 impl Rendered {
@@ -84,6 +91,7 @@ impl Rendered {
         output::Picture {
             image: &self.image,
             linear: self.linear.as_deref(),
+            png: self.png.as_deref(),
         }
     }
 }
@@ -161,6 +169,10 @@ fn render_with<K: Kernel, E: effects::Effects>(
         schedule::block_rows(width),
         workers.count(),
     );
+    // The PNG, fed each block's rows in order as they are finished.
+    let stream = options
+        .stream_png
+        .then(|| schedule::InOrder::new(row_bytes, png_stream::PngStream::new(width, height)));
     // Each thread's stacks (two of them boxed) are made once, not once a row: what a walk
     // leaves in them never changes what the next finds (accel::Scratch).
     let per_thread = workers.run(|| {
@@ -180,6 +192,9 @@ fn render_with<K: Kernel, E: effects::Effects>(
                     &mut scratch,
                 );
             }
+            if let Some(stream) = &stream {
+                stream.finished(block.first_row, block.pixels);
+            }
         }
         counts
     });
@@ -190,13 +205,17 @@ fn render_with<K: Kernel, E: effects::Effects>(
             a
         });
     progress.finish();
+    let stream = stream.map(schedule::InOrder::into_sink);
+    let image = RgbImage {
+        width,
+        height,
+        pixels,
+    };
+    let png = stream.and_then(|s| s.finish(&image));
     Ok(Rendered {
-        image: RgbImage {
-            width,
-            height,
-            pixels,
-        },
+        image,
         counts,
         linear: options.keep_linear.then_some(linear),
+        png,
     })
 }

@@ -106,6 +106,10 @@ pub struct Picture<'a> {
     pub image: &'a RgbImage,
     /// `width * height * 3` linear channels in [0, 1], row-major, when kept.
     pub linear: Option<&'a [f32]>,
+    /// The image's PNG file when it was encoded while rendering
+    /// ([`super::RenderOptions::stream_png`]), written as it is instead of encoding the
+    /// image again.
+    pub png: Option<&'a [u8]>,
 }
 
 /// Encodes `picture` in `format` (`path` only names the file in messages).
@@ -120,7 +124,11 @@ pub fn encode(picture: Picture, format: OutputFormat, path: &Path) -> Result<Vec
     };
     let mut out = Cursor::new(Vec::new());
     match format {
-        OutputFormat::Png => return img.to_png(path),
+        OutputFormat::Png => {
+            return picture
+                .png
+                .map_or_else(|| img.to_png(path), |png| Ok(png.to_vec()));
+        }
         OutputFormat::Jpeg => {
             use image::ImageEncoder;
             image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, JPEG_QUALITY)
@@ -158,6 +166,10 @@ pub fn encode(picture: Picture, format: OutputFormat, path: &Path) -> Result<Vec
 /// An unknown extension, an encoder failure, or a file that cannot be written.
 pub fn write_picture(picture: Picture, path: &Path) -> Result<(), RenderError> {
     let format = OutputFormat::from_path(path)?;
+    if let (OutputFormat::Png, Some(png)) = (format, picture.png) {
+        // Not copied by `encode`.
+        return write_atomically(path, png);
+    }
     let bytes = encode(picture, format, path)?;
     write_atomically(path, &bytes)
 }

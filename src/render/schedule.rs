@@ -18,7 +18,8 @@
 //! the scene and its coordinates), and ray counts are sums of integers, so the bytes are
 //! the same for any thread count and any interleaving.
 
-use std::sync::{Mutex, PoisonError};
+use std::collections::BTreeMap;
+use std::sync::{Mutex, PoisonError, TryLockError};
 
 /// Blocks hold at least this many pixels (whole rows; one row if it is this wide): a
 /// narrow image's rows are taken a few at a time, so taking one costs nothing beside
@@ -198,6 +199,101 @@ impl<'a> Rows<'a> {
     }
 }
 
+/// What takes finished rows in order ([`InOrder`]): for a render, the PNG encoder
+/// ([`super::png_stream::PngStream`]).
+pub trait RowSink: Send {
+    /// The next rows, whole rows top to bottom, after those given before.
+    fn rows(&mut self, pixels: &[u8]);
+}
+
+impl RowSink for super::png_stream::PngStream {
+    fn rows(&mut self, pixels: &[u8]) {
+        self.push(pixels);
+    }
+}
+
+/// Finished blocks of rows handed on to one sink in row order, whatever order the
+/// threads finish them in. The thread that finishes the block the sink waits for feeds
+/// it that block and every later one already finished; a thread that finds the sink
+/// busy leaves its block to the feeding thread and goes back to tracing, so no thread
+/// ever waits for the sink. Feeding is sequential (the sink is one stream), but it runs
+/// between blocks, beside the other threads' tracing, instead of after the render.
+#[derive(Debug)]
+pub struct InOrder<'a, S> {
+    row_bytes: usize,
+    ready: Mutex<Ready<'a>>,
+    sink: Mutex<S>,
+}
+
+/// The blocks finished but not yet fed, by first row, and the row the sink waits for.
+#[derive(Debug)]
+struct Ready<'a> {
+    next: usize,
+    blocks: BTreeMap<usize, &'a [u8]>,
+}
+
+impl<'a, S: RowSink> InOrder<'a, S> {
+    /// Rows of `row_bytes` bytes for `sink`, from row 0.
+    pub fn new(row_bytes: usize, sink: S) -> Self {
+        Self {
+            row_bytes: row_bytes.max(1),
+            ready: Mutex::new(Ready {
+                next: 0,
+                blocks: BTreeMap::new(),
+            }),
+            sink: Mutex::new(sink),
+        }
+    }
+
+    /// Block `pixels`, whose first row is `first_row`, is finished: it and every block
+    /// after it that is finished go to the sink now, unless another thread is feeding it
+    /// (which then feeds this block too) or an earlier block is not finished yet.
+    pub fn finished(&self, first_row: usize, pixels: &'a [u8]) {
+        self.lock_ready().blocks.insert(first_row, pixels);
+        loop {
+            let mut sink = match self.sink.try_lock() {
+                Ok(sink) => sink,
+                Err(TryLockError::Poisoned(p)) => p.into_inner(),
+                Err(TryLockError::WouldBlock) => return,
+            };
+            while let Some(block) = self.take_next() {
+                sink.rows(block);
+            }
+            drop(sink);
+            // A block handed in while this thread fed the sink, after it last looked,
+            // found the sink busy and was left to this thread: look once more now that
+            // the sink is free.
+            let ready = self.lock_ready();
+            if !ready.blocks.contains_key(&ready.next) {
+                return;
+            }
+        }
+    }
+
+    /// The sink, once every block has been handed in: by then it has been fed every
+    /// row. (Had a block never been handed in, the sink would lack it and every row
+    /// after it: blocks are fed only in order.)
+    pub fn into_sink(self) -> S {
+        self.sink
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The block that starts at the row the sink waits for, taken out, the wait moved
+    /// past it; or `None` if that block is not finished yet.
+    fn take_next(&self) -> Option<&'a [u8]> {
+        let mut ready = self.lock_ready();
+        let next = ready.next;
+        let block = ready.blocks.remove(&next)?;
+        ready.next = next + block.len() / self.row_bytes;
+        Some(block)
+    }
+
+    fn lock_ready(&self) -> std::sync::MutexGuard<'_, Ready<'a>> {
+        self.ready.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -308,6 +404,65 @@ mod tests {
             [1; 7]
         );
         assert_eq!(sizes.len(), 39);
+    }
+
+    /// A sink that keeps the row numbers it is fed (each row's bytes are its number).
+    struct Record(Vec<u16>, usize);
+
+    impl RowSink for Record {
+        fn rows(&mut self, pixels: &[u8]) {
+            for row in pixels.chunks_exact(self.1) {
+                self.0.push(u16::from_le_bytes([row[0], row[1]]));
+            }
+        }
+    }
+
+    #[test]
+    fn finished_blocks_reach_the_sink_in_order_once() {
+        for (threads, height, min_rows) in [(1, 300, 1), (2, 1000, 1), (3, 777, 2), (5, 64, 1)] {
+            for round in 0..20u64 {
+                let row_bytes = 6;
+                let mut pixels = vec![0u8; row_bytes * height];
+                let rows = Rows::new(&mut pixels, &mut [], row_bytes, min_rows, threads);
+                let in_order = InOrder::new(row_bytes, Record(Vec::new(), row_bytes));
+                let workers = Workers::new(Some(threads)).unwrap();
+                workers.run(|| {
+                    while let Some(block) = rows.next() {
+                        for (j, row) in block.pixels.chunks_mut(row_bytes).enumerate() {
+                            let y = (block.first_row + j) as u16;
+                            row[..2].copy_from_slice(&y.to_le_bytes());
+                        }
+                        // Uneven work, so that blocks finish out of order.
+                        let spin = (block.first_row as u64 * 7919 + round * 104_729) % 50_000;
+                        for i in 0..spin {
+                            std::hint::black_box(i);
+                        }
+                        in_order.finished(block.first_row, block.pixels);
+                    }
+                });
+                let fed = in_order.into_sink().0;
+                let expect: Vec<u16> = (0..height as u16).collect();
+                assert_eq!(fed, expect, "{threads} threads, round {round}");
+            }
+        }
+    }
+
+    #[test]
+    fn blocks_after_a_missing_one_wait() {
+        let row_bytes = 2;
+        let pixels: Vec<u8> = (0..10u16).flat_map(u16::to_le_bytes).collect();
+        let in_order = InOrder::new(row_bytes, Record(Vec::new(), row_bytes));
+        in_order.finished(3, &pixels[6..12]);
+        in_order.finished(0, &pixels[0..4]);
+        in_order.finished(8, &pixels[16..20]);
+        // Rows 0-1 fed; 3-5 and 8-9 wait for row 2.
+        assert_eq!(in_order.into_sink().0, [0, 1]);
+        let in_order = InOrder::new(row_bytes, Record(Vec::new(), row_bytes));
+        in_order.finished(3, &pixels[6..16]);
+        in_order.finished(2, &pixels[4..6]);
+        in_order.finished(0, &pixels[0..4]);
+        in_order.finished(8, &pixels[16..20]);
+        assert_eq!(in_order.into_sink().0, (0..10).collect::<Vec<u16>>());
     }
 
     #[test]

@@ -11,7 +11,8 @@
 
 use super::camera::RenderingSpace;
 use super::error::RenderError;
-use super::image::{RgbImage, write_atomically};
+use super::image::{RgbImage, check_png_path, write_atomically};
+use super::output::Picture;
 use super::{ImageSettings, Region, SamplePattern, TileSpec, Transfer};
 use crate::accel::SplitMethod;
 use crate::error::ErrorKind;
@@ -186,15 +187,25 @@ pub fn sidecar_path(png: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Writes a part image and then its sidecar, each atomically. `sidecar.png_sha256` is
-/// filled in here.
+/// Writes a part image (its PNG, as encoded while rendering if it was) and then its
+/// sidecar, each atomically. `sidecar.png_sha256` is filled in here.
 ///
 /// # Errors
 /// If the path is not a `.png`, or a file cannot be written.
-pub fn write_part(image: &RgbImage, path: &Path, mut sidecar: Sidecar) -> Result<(), RenderError> {
-    let png = image.png_bytes_for(path)?;
-    sidecar.png_sha256 = hex(&Sha256::digest(&png));
-    write_atomically(path, &png)?;
+pub fn write_part(picture: Picture, path: &Path, mut sidecar: Sidecar) -> Result<(), RenderError> {
+    let encoded;
+    let png = match picture.png {
+        Some(png) => {
+            check_png_path(path)?;
+            png
+        }
+        None => {
+            encoded = picture.image.png_bytes_for(path)?;
+            &encoded
+        }
+    };
+    sidecar.png_sha256 = hex(&Sha256::digest(png));
+    write_atomically(path, png)?;
     let mut json = serde_json::to_string_pretty(&sidecar).expect("sidecars serialise");
     json.push('\n');
     write_atomically(&sidecar_path(path), json.as_bytes()).inspect_err(|_| {
