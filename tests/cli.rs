@@ -41,6 +41,18 @@ fn same_bytes_whatever_the_thread_count() {
         images.windows(2).all(|w| w[0] == w[1]),
         "renders differ between thread counts"
     );
+    // The file, encoded while the image rendered, is the PNG encoder's own file of its
+    // pixels (`RgbImage::to_png`, which encodes a finished image).
+    let decoded = image::load_from_memory(&images[0]).unwrap().to_rgb8();
+    let finished = ronray::render::RgbImage {
+        width: decoded.width(),
+        height: decoded.height(),
+        pixels: decoded.into_raw(),
+    };
+    assert!(
+        finished.to_png(Path::new("demo.png")).unwrap() == images[0],
+        "the file is not the PNG encoder's"
+    );
 }
 
 #[test]

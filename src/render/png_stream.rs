@@ -97,11 +97,11 @@ impl PngStream {
         }
     }
 
-    /// The PNG file's bytes, once every row of `image` (the image the rows came from:
-    /// its pixels are read again only in the rare case where the stored blocks are the
-    /// smaller). `None` if the rows given were not exactly the image's, or if the image
-    /// has another size: the caller then encodes `image` with [`RgbImage::to_png`],
-    /// which reports whatever is wrong.
+    /// The PNG file's bytes, once every row of `image` (the image the rows came from) has
+    /// been given; its pixels are read again only in the rare case where stored blocks
+    /// are the smaller. `None` if the rows given were not exactly the image's, or if the
+    /// image has another size: the caller then encodes `image` with
+    /// [`RgbImage::to_png`], which reports whatever is wrong.
     #[must_use]
     pub fn finish(self, image: &RgbImage) -> Option<Vec<u8>> {
         if self.misfit

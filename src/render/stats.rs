@@ -47,9 +47,10 @@ pub struct PhaseTimes {
     pub load_s: f64,
     /// Building the BVHs.
     pub build_s: f64,
-    /// Tracing.
+    /// Tracing (and, for a PNG file, compressing the rows as they are finished:
+    /// [`super::png_stream`]).
     pub render_s: f64,
-    /// Encoding and writing the image.
+    /// Encoding (what is left of it) and writing the image.
     pub write_s: f64,
 }
 
