@@ -441,6 +441,64 @@ pub fn in_row(row: Option<&[u64]>, px: u32) -> bool {
     })
 }
 
+/// [`in_row`] of each column of a row in turn, from a first column on: the row's words
+/// read once each and shifted a pixel at a time, instead of a word looked up per pixel
+/// ([`super::Tracer::row`]'s loop). Past the row's words every column is culled, as
+/// [`in_row`] says; a row that is not culled gives `true` forever.
+#[derive(Debug, Clone)]
+pub struct RowBits<'a> {
+    words: std::slice::Iter<'a, u64>,
+    /// The current word, shifted so that its lowest bit is the next column's.
+    word: u64,
+    /// The current word's bits not yet given.
+    left: u32,
+    /// The row is not culled.
+    all: bool,
+}
+
+impl<'a> RowBits<'a> {
+    /// The bits of `row` ([`CameraCull::row`]) from column `x0` on.
+    #[must_use]
+    pub fn new(row: Option<&'a [u64]>, x0: u32) -> Self {
+        let Some(row) = row else {
+            return Self {
+                words: [].iter(),
+                word: 0,
+                left: 0,
+                all: true,
+            };
+        };
+        let mut words = row.get(x0 as usize / 64..).unwrap_or_default().iter();
+        let skip = x0 % 64;
+        let word = words.next().map_or(0, |&w| w >> skip);
+        Self {
+            words,
+            word,
+            left: 64 - skip,
+            all: false,
+        }
+    }
+}
+
+impl Iterator for RowBits<'_> {
+    type Item = bool;
+
+    #[inline(always)]
+    fn next(&mut self) -> Option<bool> {
+        if self.all {
+            return Some(true);
+        }
+        if self.left == 0 {
+            self.word = self.words.next().copied().unwrap_or(0);
+            self.left = 64;
+        }
+        let bit = self.word & 1 != 0;
+        self.word >>= 1;
+        self.left -= 1;
+        Some(bit)
+    }
+}
+
 /// The map from the scene to the film of the exact camera rays, and how far to inflate a
 /// box so that it holds every exact camera ray the full test could see a bounded hit on.
 struct FilmMap {
@@ -675,6 +733,34 @@ mod tests {
     use crate::render::{Camera, Handedness};
     use crate::rng::Rng;
     use crate::shade::{Color, ShaderId};
+
+    #[test]
+    fn row_bits_are_in_row_of_each_column() {
+        let mut rng = Rng::seeded(17);
+        for words in 0..5usize {
+            for _ in 0..40 {
+                // Sparse, dense, all-set and random words.
+                let row: Vec<u64> = (0..words)
+                    .map(|_| match rng.u64() % 4 {
+                        0 => 0,
+                        1 => u64::MAX,
+                        2 => rng.u64() & rng.u64() & rng.u64(),
+                        _ => rng.u64(),
+                    })
+                    .collect();
+                for x0 in [0, 1, 5, 63, 64, 65, 127, 128, 200, 300, 400] {
+                    // Past the words too, where every column is culled.
+                    let n = 64 * words + 70;
+                    let bits: Vec<bool> = RowBits::new(Some(&row), x0 as u32).take(n).collect();
+                    let expect: Vec<bool> = (x0..x0 + n)
+                        .map(|px| in_row(Some(&row), px as u32))
+                        .collect();
+                    assert_eq!(bits, expect, "{words} words from column {x0}");
+                }
+            }
+        }
+        assert!(RowBits::new(None, 7).take(1000).all(|b| b));
+    }
 
     /// The corner `k` of the box `lo..hi` (bit 0: x, bit 1: y, bit 2: z from `hi`).
     fn corner(lo: Vec3, hi: Vec3, k: usize) -> Vec3 {

@@ -197,13 +197,6 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         scratch: &mut Scratch,
     ) {
         let mut linear = linear.chunks_exact_mut(3);
-        // A pixel's colour into its three bytes and, when kept, its linear colour.
-        let mut put = |out: &mut [u8], c: Vec3| {
-            out.copy_from_slice(&encoder.encode_rgb(c));
-            if let Some(l) = linear.next() {
-                l.copy_from_slice(&c.to_array());
-            }
-        };
         let pixels = row.chunks_exact_mut(3);
         let columns = self
             .film_columns
@@ -212,20 +205,24 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
             (&self.adaptive, self.film_rows.get(py as usize), columns)
         {
             let camera = &self.scene.camera;
-            let culled = self.cull.camera.row(py);
-            for ((px, out), &column) in (x0..).zip(pixels).zip(columns) {
+            let culled = super::cull::RowBits::new(self.cull.camera.row(py), x0);
+            for ((out, &column), bounded) in pixels.zip(columns).zip(culled) {
                 // As `Self::pixel` with the film tables: the same ray, the same sum and
                 // mean of one sample, so the same bits.
-                let bounded = super::cull::in_row(culled, px);
                 let ray = camera.ray_through(column, film_row);
                 let c =
                     (Vec3::ZERO + self.trace_camera(&ray, bounded, counts, scratch).to_vec()) / 1.0;
-                put(out, c);
+                put(encoder, out, &mut linear, c);
             }
             return;
         }
         for (px, out) in (x0..).zip(pixels) {
-            put(out, self.pixel(px, py, counts, scratch));
+            put(
+                encoder,
+                out,
+                &mut linear,
+                self.pixel(px, py, counts, scratch),
+            );
         }
     }
 
@@ -324,6 +321,22 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
         self.scene
             .shaders
             .shade(object.shader, &hit, ray.dir, &self.scene.lights, &mut rays)
+    }
+}
+
+/// A pixel's colour `c` into its three bytes `out` and, when kept, into the next of the
+/// row's linear colours. (A function, not a closure of [`Tracer::row`]'s: a closure was
+/// left out of line in some builds, a call per pixel.)
+#[inline(always)]
+fn put(
+    encoder: &super::image::Encoder,
+    out: &mut [u8],
+    linear: &mut std::slice::ChunksExactMut<'_, f32>,
+    c: Vec3,
+) {
+    out.copy_from_slice(&encoder.encode_rgb(c));
+    if let Some(l) = linear.next() {
+        l.copy_from_slice(&c.to_array());
     }
 }
 
