@@ -14,6 +14,9 @@
 //! already running after the scene's load and build, are reused. Only another count
 //! builds a pool, of `threads - 1`.
 //!
+//! Finished blocks can be handed on in row order as they are done ([`InOrder`]): the PNG
+//! is compressed that way while the image renders ([`super::png_stream`]).
+//!
 //! Which thread traces a row never changes its pixels (each pixel is a pure function of
 //! the scene and its coordinates), and ray counts are sums of integers, so the bytes are
 //! the same for any thread count and any interleaving.
