@@ -182,8 +182,8 @@ impl<'a, K: Kernel, E: Effects> Tracer<'a, K, E> {
     /// `encoder`'s) and, when `linear` is not empty, of `linear` (three f32): each the
     /// colour [`Self::pixel`] gives it. With one fixed sample per pixel, what
     /// [`Self::pixel`] looks up for each pixel is looked up once for the row (its film
-    /// row, the span of its pixels whose camera rays may reach a bounded object) and the
-    /// film columns are read in order.
+    /// row, and the camera cull's bits of its pixels, read a word at a time by
+    /// [`super::cull::RowBits`]) and the film columns are read in order.
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn row(
