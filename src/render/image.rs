@@ -244,11 +244,8 @@ impl RgbImage {
     /// If the encoder fails (`path` only names the file in the message).
     pub fn to_png(&self, path: &Path) -> Result<Vec<u8>, RenderError> {
         use image::ImageEncoder;
-        // Room for the largest stream the encoder writes (stored blocks, which it falls
-        // back to when compression would not pay), so the buffer never grows and copies;
-        // pages not written are never touched.
         let raw = self.pixels.len() + self.height as usize;
-        let mut out = Vec::with_capacity(raw + raw / 16_384 * 5 + 1024);
+        let mut out = Vec::with_capacity(png_capacity(raw));
         // Fast deflate (the `image` default) with the Sub filter on every row: against the
         // adaptive choice per row, 20-38 % less encoding time on the bench images for 3-7 %
         // more bytes (3 % fewer on many-spheres); README, "Performance", has the figures.
@@ -289,6 +286,14 @@ impl RgbImage {
         check_png_path(path)?;
         self.to_png(path)
     }
+}
+
+/// Room for the largest PNG stream of `raw` filtered bytes (the rows, each with its
+/// filter byte): stored blocks, which the encoder falls back to when compression would
+/// not pay. A buffer that big never grows and copies; its pages not written are never
+/// touched.
+pub(super) fn png_capacity(raw: usize) -> usize {
+    raw + raw / 16_384 * 5 + 1024
 }
 
 /// Checks that `path` names a PNG file (by its extension, in any case).

@@ -55,10 +55,8 @@ impl PngStream {
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
         let row_bytes = width as usize * BPP;
-        // Room for a stream somewhat larger than the raw rows, so that it seldom grows;
-        // pages not written are never touched.
         let raw = (row_bytes + 1) * height as usize;
-        let out = Vec::with_capacity(raw + raw / 16_384 * 5 + 1024);
+        let out = Vec::with_capacity(super::image::png_capacity(raw));
         Self {
             width,
             height,
