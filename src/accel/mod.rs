@@ -86,6 +86,10 @@ impl<T: Copy + Send + Sync> Layer<T> {
     }
 }
 
+/// The `source` of [`Accel::occluded_from`] for a ray that leaves no surface, or one it
+/// may meet again: every plane is tested.
+pub const NO_SOURCE: u32 = u32::MAX;
+
 /// The scene's acceleration structure; the objects themselves stay in the scene.
 #[derive(Debug, Clone, Default)]
 pub struct Accel {
@@ -433,9 +437,29 @@ impl Accel {
     #[inline(always)]
     #[must_use]
     pub fn occluded_planes<K: Kernel>(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        self.occluded_planes_from::<K>(ray, t_min, t_max, NO_SOURCE)
+    }
+
+    /// [`Self::occluded_planes`] for a ray that leaves the surface of object `source`
+    /// from an origin that cannot meet that surface again: plane `source` is not tested.
+    /// A plane is flat, so a ray from a robust origin (pushed past the hit point's error
+    /// bound to the side it leaves for, [`crate::geom::robust::offset_ray_origin`]) never
+    /// meets it at a positive distance, which `tests/numerics.rs`
+    /// (`spawned_rays_never_rehit_their_surface`) checks for planes 1e-8 to 1e8 from the
+    /// origin; the answer is the same, without the plane's test. [`NO_SOURCE`] leaves
+    /// nothing out (the textbook offsets do meet their plane again).
+    #[inline(always)]
+    #[must_use]
+    pub fn occluded_planes_from<K: Kernel>(
+        &self,
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        source: u32,
+    ) -> bool {
         self.planes
             .iter()
-            .any(|(p, _)| K::plane(p, ray, t_min, t_max).is_some())
+            .any(|&(ref p, object)| object != source && K::plane(p, ray, t_min, t_max).is_some())
     }
 
     #[inline]
@@ -493,7 +517,24 @@ impl Accel {
         t_max: f32,
         scratch: &mut Scratch,
     ) -> bool {
-        if self.occluded_planes::<K>(ray, t_min, t_max) {
+        self.occluded_from::<K>(objects, ray, t_min, t_max, NO_SOURCE, scratch)
+    }
+
+    /// [`Self::occluded`] for a ray that leaves the surface of object `source` from an
+    /// origin that cannot meet it again: if `source` is a plane, that plane is not tested
+    /// ([`Self::occluded_planes_from`]).
+    #[inline]
+    #[must_use]
+    pub fn occluded_from<K: Kernel>(
+        &self,
+        objects: &[Object],
+        ray: &Ray,
+        t_min: f32,
+        t_max: f32,
+        source: u32,
+        scratch: &mut Scratch,
+    ) -> bool {
+        if self.occluded_planes_from::<K>(ray, t_min, t_max, source) {
             return true;
         }
         let q = RayQuery::new(*ray);
@@ -745,6 +786,122 @@ mod tests {
     /// A random point in the cube `[lo, hi)^3`.
     fn random_point(rng: &mut Rng, lo: f32, hi: f32) -> Vec3 {
         Vec3::new(rng.f32(), rng.f32(), rng.f32()) * (hi - lo) + Vec3::splat(lo)
+    }
+
+    /// A shadow ray that leaves a plane from a robust origin, made as the tracer makes it
+    /// (the hit point projected onto the plane, pushed past its error bound to the light's
+    /// side), gets the same answer from `occluded_from` with that plane left out as from
+    /// `occluded`, and the plane alone never blocks it: tilted floors at scales 1e-4 to
+    /// 1e4, at the origin and 1e5 away, lights on both sides, under a second plane and a
+    /// sphere that do block some of the rays.
+    #[test]
+    fn shadow_rays_leaving_a_plane_need_not_test_it() {
+        use crate::geom::robust::{length, offset_ray_origin};
+        let mut rng = Rng::seeded(0x9e37_79b9_7f4a_7c15);
+        let (mut blocked, mut free, mut under, mut rounded) = (0, 0, 0, 0);
+        for scale in [1e-4f32, 1e-2, 1.0, 1e2, 1e4] {
+            for far in [0.0f32, 1e5] {
+                let shift = Vec3::new(far, -0.5 * far, 0.25 * far);
+                let normal = (Vec3::Y + (random_point(&mut rng, -0.3, 0.3))).normalize();
+                let floor = crate::geom::Plane::new(normal, shift);
+                let wall = crate::geom::Plane::new(
+                    Vec3::new(1.0, 0.2, 0.1).normalize(),
+                    shift + Vec3::new(3.0, 0.0, 0.0) * scale,
+                );
+                let mut objects = vec![
+                    Object {
+                        shape: Shape::Sphere(Sphere::new(
+                            shift + Vec3::new(-1.0, 2.0, 0.5) * scale,
+                            1.2 * scale,
+                        )),
+                        shader: ShaderId(0),
+                    },
+                    Object {
+                        shape: Shape::Plane(floor),
+                        shader: ShaderId(0),
+                    },
+                    Object {
+                        shape: Shape::Plane(wall),
+                        shader: ShaderId(0),
+                    },
+                ];
+                let accel = Accel::build(&mut objects, SplitMethod::Sah);
+                let mut scratch = Scratch::default();
+                for _ in 0..2000 {
+                    let eye = shift + random_point(&mut rng, -6.0, 6.0) * scale;
+                    let target = shift + random_point(&mut rng, -6.0, 6.0) * scale;
+                    let Some(dir) = (target - eye).try_normalize() else {
+                        continue;
+                    };
+                    let ray = Ray::new(eye, dir);
+                    let Some(t) = floor.intersect(&ray, 0.0, f32::INFINITY) else {
+                        continue;
+                    };
+                    let (point, error) = floor.hit_point(&ray, t);
+                    let light = shift + random_point(&mut rng, -8.0, 8.0) * scale;
+                    let w = light - point;
+                    let side = if w.dot(normal) >= 0.0 {
+                        normal
+                    } else {
+                        -normal
+                    };
+                    under += usize::from(w.dot(normal) < 0.0);
+                    let origin = offset_ray_origin(point, error, side, w);
+                    let to_light = light - origin;
+                    let distance = length(to_light);
+                    if distance.is_nan() || distance <= 0.0 {
+                        continue;
+                    }
+                    let shadow = Ray::new(origin, to_light / distance);
+                    let t_min = f32::MIN_POSITIVE;
+                    let own = floor.intersect(&shadow, t_min, distance).is_some();
+                    let all =
+                        accel.occluded::<Robust>(&objects, &shadow, t_min, distance, &mut scratch);
+                    let left_out = accel.occluded_from::<Robust>(
+                        &objects,
+                        &shadow,
+                        t_min,
+                        distance,
+                        1,
+                        &mut scratch,
+                    );
+                    // The answers differ only where the floor itself would block the ray,
+                    // which a plane cannot do to a light on the side the ray leaves for.
+                    assert!(all || !left_out, "scale {scale}, far {far}: {shadow:?}");
+                    assert!(
+                        all == left_out || own,
+                        "scale {scale}, far {far}: {shadow:?}"
+                    );
+                    assert_eq!(
+                        accel.occluded_planes::<Robust>(&shadow, t_min, distance) && !own,
+                        accel.occluded_planes_from::<Robust>(&shadow, t_min, distance, 1) && !own,
+                        "scale {scale}, far {far}: {shadow:?}"
+                    );
+                    if own {
+                        // Only in a scene a few ulps of its coordinates across (1e-2 at
+                        // 1e5 from the origin is about ten), where the floor's own test
+                        // rounds.
+                        assert!(
+                            far > 0.0 && scale < 1.0,
+                            "scale {scale}, far {far}: {shadow:?}"
+                        );
+                        rounded += 1;
+                    }
+                    if all {
+                        blocked += 1;
+                    } else {
+                        free += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            blocked > 1000 && free > 1000 && under > 1000,
+            "{blocked} {free} {under}"
+        );
+        eprintln!(
+            "{blocked} blocked, {free} free, {under} from below, {rounded} met their own floor"
+        );
     }
 
     fn brute_force(objects: &[Object], ray: &Ray) -> Option<f32> {

@@ -497,18 +497,27 @@ impl<K: Kernel, E: Effects> Rays<'_, '_, K, E> {
             Some(light) => shadow.reaches_light(light, to_light, distance),
             None => shadow.reaches(light_position, to_light, distance),
         };
+        // From a robust origin the ray cannot meet its own plane again, which is then
+        // not tested ([`crate::accel::Accel::occluded_planes_from`]); the textbook
+        // offsets can, and test it.
+        let source = if K::NUMERICS.error_bound_offsets {
+            self.object
+        } else {
+            crate::accel::NO_SOURCE
+        };
         let blocked = if reaches {
-            self.tracer.accel.occluded::<PlannedKernel<K, E>>(
+            self.tracer.accel.occluded_from::<PlannedKernel<K, E>>(
                 objects,
                 &ray,
                 t_min,
                 distance,
+                source,
                 self.scratch,
             )
         } else {
             self.tracer
                 .accel
-                .occluded_planes::<PlannedKernel<K, E>>(&ray, t_min, distance)
+                .occluded_planes_from::<PlannedKernel<K, E>>(&ray, t_min, distance, source)
         };
         if blocked {
             self.counts.shadow_blocked += 1;
