@@ -442,12 +442,14 @@ impl Accel {
 
     /// [`Self::occluded_planes`] for a ray that leaves the surface of object `source`
     /// from an origin that cannot meet that surface again: plane `source` is not tested.
-    /// A plane is flat, so a ray from a robust origin (pushed past the hit point's error
-    /// bound to the side it leaves for, [`crate::geom::robust::offset_ray_origin`]) never
-    /// meets it at a positive distance, which `tests/numerics.rs`
-    /// (`spawned_rays_never_rehit_their_surface`) checks for planes 1e-8 to 1e8 from the
-    /// origin; the answer is the same, without the plane's test. [`NO_SOURCE`] leaves
-    /// nothing out (the textbook offsets do meet their plane again).
+    /// A plane cannot shadow its own points, and a ray from a robust origin (pushed past
+    /// the hit point's error bound to the side it leaves for,
+    /// [`crate::geom::robust::offset_ray_origin`]) does not meet its plane at a positive
+    /// distance, which `tests/numerics.rs` (`spawned_rays_never_rehit_their_surface`)
+    /// checks for planes 1e-8 to 1e8 from the origin: the answer is the same without the
+    /// plane's test, except in a scene only a few ulps of its coordinates across, where
+    /// that test's rounding could let the plane shadow itself (the test below). [`NO_SOURCE`]
+    /// leaves nothing out (the textbook offsets do meet their plane again).
     #[inline(always)]
     #[must_use]
     pub fn occluded_planes_from<K: Kernel>(
@@ -791,9 +793,10 @@ mod tests {
     /// A shadow ray that leaves a plane from a robust origin, made as the tracer makes it
     /// (the hit point projected onto the plane, pushed past its error bound to the light's
     /// side), gets the same answer from `occluded_from` with that plane left out as from
-    /// `occluded`, and the plane alone never blocks it: tilted floors at scales 1e-4 to
-    /// 1e4, at the origin and 1e5 away, lights on both sides, under a second plane and a
-    /// sphere that do block some of the rays.
+    /// `occluded`, unless the plane's own test meets the ray, which happens only in scenes
+    /// a few ulps across far from the origin (then the plane no longer shadows itself):
+    /// tilted floors at scales 1e-4 to 1e4, at the origin and 1e5 away, lights on both
+    /// sides, under a second plane and a sphere that do block some of the rays.
     #[test]
     fn shadow_rays_leaving_a_plane_need_not_test_it() {
         use crate::geom::robust::{length, offset_ray_origin};
@@ -872,15 +875,16 @@ mod tests {
                         all == left_out || own,
                         "scale {scale}, far {far}: {shadow:?}"
                     );
-                    assert_eq!(
-                        accel.occluded_planes::<Robust>(&shadow, t_min, distance) && !own,
-                        accel.occluded_planes_from::<Robust>(&shadow, t_min, distance, 1) && !own,
-                        "scale {scale}, far {far}: {shadow:?}"
-                    );
-                    if own {
-                        // Only in a scene a few ulps of its coordinates across (1e-2 at
-                        // 1e5 from the origin is about ten), where the floor's own test
-                        // rounds.
+                    if !own {
+                        assert_eq!(
+                            accel.occluded_planes::<Robust>(&shadow, t_min, distance),
+                            accel.occluded_planes_from::<Robust>(&shadow, t_min, distance, 1),
+                            "scale {scale}, far {far}: {shadow:?}"
+                        );
+                    } else {
+                        // Only in a scene a few ulps of its coordinates across (at scale
+                        // 1e-2, 1e5 from the origin, about fifteen), where the floor's own
+                        // test rounds.
                         assert!(
                             far > 0.0 && scale < 1.0,
                             "scale {scale}, far {far}: {shadow:?}"

@@ -497,9 +497,10 @@ impl<K: Kernel, E: Effects> Rays<'_, '_, K, E> {
             Some(light) => shadow.reaches_light(light, to_light, distance),
             None => shadow.reaches(light_position, to_light, distance),
         };
-        // From a robust origin the ray cannot meet its own plane again, which is then
-        // not tested ([`crate::accel::Accel::occluded_planes_from`]); the textbook
-        // offsets can, and test it.
+        // A plane cannot shadow its own points, and from a robust origin the ray does not
+        // meet its plane again, which is then not tested (but for the plane test's
+        // rounding in a scene a few ulps across, [`crate::accel::Accel::occluded_planes_from`]);
+        // the textbook offsets can meet it, and test it.
         let source = if K::NUMERICS.error_bound_offsets {
             self.object
         } else {
