@@ -432,24 +432,18 @@ impl Accel {
         best
     }
 
-    /// Whether a plane blocks `ray` in `[t_min, t_max]`: [`Self::occluded`] for a shadow
-    /// ray that can reach no bounded object ([`crate::render::cull`]), and its first test.
-    #[inline(always)]
-    #[must_use]
-    pub fn occluded_planes<K: Kernel>(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
-        self.occluded_planes_from::<K>(ray, t_min, t_max, NO_SOURCE)
-    }
-
-    /// [`Self::occluded_planes`] for a ray that leaves the surface of object `source`
-    /// from an origin that cannot meet that surface again: plane `source` is not tested.
-    /// A plane cannot shadow its own points, and a ray from a robust origin (pushed past
+    /// Whether a plane other than object `source` blocks `ray` in `[t_min, t_max]`:
+    /// [`Self::occluded_from`] for a shadow ray that can reach no bounded object
+    /// ([`crate::render::cull`]), and its first test. Plane `source` (the surface the ray
+    /// leaves, from an origin that cannot meet it again) is not tested. A plane cannot shadow its own points, and a ray from a robust origin (pushed past
     /// the hit point's error bound to the side it leaves for,
     /// [`crate::geom::robust::offset_ray_origin`]) does not meet its plane at a positive
     /// distance, which `tests/numerics.rs` (`spawned_rays_never_rehit_their_surface`)
     /// checks for planes 1e-8 to 1e8 from the origin: the answer is the same without the
     /// plane's test, except in a scene only a few ulps of its coordinates across, where
-    /// that test's rounding could let the plane shadow itself (the test below). [`NO_SOURCE`]
-    /// leaves nothing out (the textbook offsets do meet their plane again).
+    /// that test's rounding could let the plane shadow itself
+    /// (`tests::shadow_rays_leaving_a_plane_need_not_test_it`). [`NO_SOURCE`] leaves
+    /// nothing out (the textbook offsets do meet their plane again).
     #[inline(always)]
     #[must_use]
     pub fn occluded_planes_from<K: Kernel>(
@@ -877,7 +871,9 @@ mod tests {
                     );
                     if !own {
                         assert_eq!(
-                            accel.occluded_planes::<Robust>(&shadow, t_min, distance),
+                            accel.occluded_planes_from::<Robust>(
+                                &shadow, t_min, distance, NO_SOURCE
+                            ),
                             accel.occluded_planes_from::<Robust>(&shadow, t_min, distance, 1),
                             "scale {scale}, far {far}: {shadow:?}"
                         );

@@ -16,7 +16,7 @@
 //! - [`ShadowCull`]: for each point light, a circular cone with its apex at the light that
 //!   holds `B`, inflated. A shadow ray runs from a surface point to the light; if the
 //!   direction from the light to the point lies outside the cone, the segment cannot meet
-//!   `B`, and the ray tests the planes alone ([`Accel::occluded_planes`]).
+//!   `B`, and the ray tests the planes alone ([`Accel::occluded_planes_from`]).
 //!
 //! # Why the cull is conservative
 //!
